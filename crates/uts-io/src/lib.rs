@@ -1,0 +1,2 @@
+//! Mesh readers and writers.
+#![deny(missing_docs)]

@@ -1,0 +1,20 @@
+//! Indexed triangle meshes for uts.
+//!
+//! This crate is the bottom geometry layer of the pipeline
+//! (mesh → subdivide → pack → stream → render). It owns:
+//!
+//! - [`Mesh`]: positions (metres, object coordinate system), optional
+//!   per-vertex normals and texture coordinates, and triangles as index
+//!   triples, counter-clockwise seen from outside.
+//! - [`Aabb`]: axis-aligned bounds in metres.
+//!
+//! Positions are stored as `f32` (12 bytes a vertex) so that meshes of
+//! several million triangles stay well below 64 bytes per triangle;
+//! measures that accumulate (area, lengths) are computed in `f64`.
+#![deny(missing_docs)]
+
+mod aabb;
+mod mesh;
+
+pub use aabb::Aabb;
+pub use mesh::{Mesh, MeshError};

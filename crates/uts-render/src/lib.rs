@@ -1,0 +1,2 @@
+//! Streaming renderer for packed UTS.
+#![deny(missing_docs)]

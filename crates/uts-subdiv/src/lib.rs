@@ -1,0 +1,2 @@
+//! Normal-based adaptive subdivision to condition (1).
+#![deny(missing_docs)]

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# The whole test suite: Rust (unit, property, end-to-end) and the Python
+# cross-checks. Creates the pinned Python venv on first use.
+#   UTS_TEST_DATA=../shared/data ./scripts/test-all.sh
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+export UTS_TEST_DATA="${UTS_TEST_DATA:-}"
+echo "== Rust: cargo test --workspace --release (UTS_TEST_DATA=${UTS_TEST_DATA:-unset})"
+cargo build --release --workspace --all-targets
+cargo test --release --workspace
+if [ -d fuzz ]; then
+  echo "== fuzz targets compile (cargo check)"
+  (cd fuzz && cargo check --quiet)
+fi
+echo "== Python cross-checks (scripts/tests)"
+venv="$(./scripts/venv.sh)"
+export UTS_BIN="$PWD/target/release/uts"
+"$venv/bin/python" -m pytest -q scripts/tests

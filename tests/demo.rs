@@ -1,0 +1,3 @@
+//! End-to-end tests of `uts demo`.
+
+mod support;

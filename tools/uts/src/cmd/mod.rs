@@ -1,0 +1,10 @@
+//! One module per subcommand: flag parsing and a call into the libraries.
+
+pub mod budget;
+pub mod demo;
+pub mod info;
+pub mod pack;
+pub mod render;
+pub mod subdivide;
+pub mod unpack;
+pub mod view_args;
