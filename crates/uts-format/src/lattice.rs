@@ -64,7 +64,11 @@ mod tests {
     fn snapping_error_is_at_most_half_an_lsb() {
         let l = Lattice::new(DVec3::new(-1.0, 0.5, 2.0), 1e-3);
         for i in 0..1000 {
-            let p = Vec3::new(i as f32 * 0.000_737, -(i as f32) * 0.001_3, 0.25 + i as f32 * 1e-5);
+            let p = Vec3::new(
+                i as f32 * 0.000_737,
+                -(i as f32) * 0.001_3,
+                0.25 + i as f32 * 1e-5,
+            );
             let back = l.dequantize(l.quantize(p));
             let err = (back - p.as_dvec3()).abs().max_element();
             assert!(err <= 0.5e-3 + 1e-9, "error {err} m above dl/2");

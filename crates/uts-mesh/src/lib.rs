@@ -7,6 +7,11 @@
 //!   per-vertex normals and texture coordinates, and triangles as index
 //!   triples, counter-clockwise seen from outside.
 //! - [`Aabb`]: axis-aligned bounds in metres.
+//! - [`weld`]: welding by exact position.
+//! - [`topology`]: edge adjacency, boundary and non-manifold edges,
+//!   components, boundary loops, Euler characteristic.
+//! - [`procedural`]: icosahedron, icosphere, UV sphere, torus, cubes (shared
+//!   and split normals), open grid, for self-contained tests.
 //!
 //! Positions are stored as `f32` (12 bytes a vertex) so that meshes of
 //! several million triangles stay well below 64 bytes per triangle;
@@ -15,6 +20,11 @@
 
 mod aabb;
 mod mesh;
+pub mod procedural;
+pub mod topology;
+pub mod weld;
 
 pub use aabb::Aabb;
 pub use mesh::{Mesh, MeshError};
+pub use topology::{Edge, Edges, TopologySummary};
+pub use weld::{weld_by_position, Welded};

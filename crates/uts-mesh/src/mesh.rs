@@ -35,7 +35,9 @@ pub enum MeshError {
     #[error("the mesh is empty: it has no triangles")]
     Empty,
     /// A triangle refers to a vertex that does not exist.
-    #[error("triangle {triangle} refers to vertex {index}, but there are only {vertex_count} vertices")]
+    #[error(
+        "triangle {triangle} refers to vertex {index}, but there are only {vertex_count} vertices"
+    )]
     IndexOutOfRange {
         /// Which triangle.
         triangle: usize,
@@ -204,11 +206,18 @@ mod tests {
         m.triangles.push([0, 1, 7]);
         assert!(matches!(
             m.validate(),
-            Err(MeshError::IndexOutOfRange { triangle: 2, index: 7, .. })
+            Err(MeshError::IndexOutOfRange {
+                triangle: 2,
+                index: 7,
+                ..
+            })
         ));
         m.triangles.pop();
         m.positions[1].x = f32::NAN;
-        assert!(matches!(m.validate(), Err(MeshError::NonFinite { vertex: 1, .. })));
+        assert!(matches!(
+            m.validate(),
+            Err(MeshError::NonFinite { vertex: 1, .. })
+        ));
         assert_eq!(Mesh::default().validate(), Err(MeshError::Empty));
     }
 

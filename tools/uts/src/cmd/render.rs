@@ -8,5 +8,7 @@ pub struct Args {}
 
 /// Runs `uts render`.
 pub fn run(_args: Args) -> CmdResult {
-    Err(CmdError::Input("`uts render` is not available in this build yet".into()))
+    Err(CmdError::Input(
+        "`uts render` is not available in this build yet".into(),
+    ))
 }
