@@ -47,6 +47,8 @@ enum Command {
     Unpack(cmd::unpack::Args),
     /// Render a packed file by streaming its triangles.
     Render(cmd::render::Args),
+    /// Operation counts of the article's renderer against SaarCOR, counted and modelled; the special processor simulated.
+    Cost(cmd::cost::Args),
 }
 
 fn main() -> ExitCode {
@@ -62,6 +64,7 @@ fn main() -> ExitCode {
         Command::Pack(a) => cmd::pack::run(a),
         Command::Unpack(a) => cmd::unpack::run(a),
         Command::Render(a) => cmd::render::run(a),
+        Command::Cost(a) => cmd::cost::run(a),
     });
     match result {
         Ok(Ok(code)) => code,

@@ -1,6 +1,7 @@
 //! One module per subcommand: flag parsing and a call into the libraries.
 
 pub mod budget;
+pub mod cost;
 pub mod demo;
 pub mod info;
 pub mod pack;
