@@ -1,6 +1,47 @@
-//! The packed UTS format (method.md §4, formula (2)).
+//! The packed UTS format (method.md §4, formula (2)): one mesh-wide integer
+//! lattice, self-contained blocks of strips (a base triangle, then one
+//! record per following triangle: a strip-control bit and the new vertex as
+//! an offset or a predicted residual), per-block widths, bounding boxes,
+//! normal cones and CRC-32 checksums, an escape for offsets that do not fit,
+//! an index for random access, and optional zstd transport.
+//!
+//! The normative description is `format-spec/README.md`; this crate is its
+//! reference implementation.
+//!
+//! - Encode: [`pack::pack_mesh`] (mesh → file, with measures), or the
+//!   streaming [`Encoder`] (strips → `Write`).
+//! - Decode: the streaming [`BlockReader`] (`Read` → [`DecodedBlock`]s),
+//!   or [`IndexedReader`] for random access to one block.
+//! - Verify: [`verify`] computes the bit budget of (16)-(18), (20).
+//!
+//! Decoders are safe on untrusted input: any byte sequence ends in blocks or
+//! a typed [`FormatError`] naming the block, the byte and what was expected.
 #![deny(missing_docs)]
 
+pub mod bits;
+pub mod block;
+pub mod checksum;
+pub mod decoder;
+pub mod encoder;
+pub mod error;
+pub mod header;
+pub mod index;
 pub mod lattice;
+pub mod normal_cone;
+pub mod pack;
+pub mod profile_compact;
+pub mod profile_paper;
+pub mod strip;
+pub mod trailer;
+pub mod verify;
 
+pub use block::{BlockStats, BlockWidths, DecodedBlock};
+pub use decoder::BlockReader;
+pub use encoder::{EncodeSummary, Encoder};
+pub use error::FormatError;
+pub use header::{Header, Profile, Transport, ViewRecord};
+pub use index::IndexedReader;
 pub use lattice::{Lattice, LatticePoint, LatticeTriangle};
+pub use normal_cone::NormalCone;
+pub use strip::{LatticeStrip, StripEdge, StripStep};
+pub use trailer::{IndexEntry, Totals};

@@ -38,11 +38,8 @@ impl Aabb {
 
     /// Grows the box to hold `p` (metres).
     pub fn grow(&mut self, p: DVec3) {
-        let p = p.to_array();
-        for a in 0..3 {
-            self.min[a] = self.min[a].min(p[a]);
-            self.max[a] = self.max[a].max(p[a]);
-        }
+        self.min = DVec3::from(self.min).min(p).to_array();
+        self.max = DVec3::from(self.max).max(p).to_array();
     }
 
     /// True when the box holds no point.

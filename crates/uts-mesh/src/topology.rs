@@ -156,13 +156,13 @@ impl Edges {
         let mut id = vec![u32::MAX; n];
         let mut label = vec![u32::MAX; n];
         let mut count = 0u32;
-        for t in 0..n {
+        for (t, slot) in id.iter_mut().enumerate() {
             let r = find(&mut parent, t as u32) as usize;
             if label[r] == u32::MAX {
                 label[r] = count;
                 count += 1;
             }
-            id[t] = label[r];
+            *slot = label[r];
         }
         (id, count as usize)
     }

@@ -116,17 +116,17 @@ mod tests {
 
     #[test]
     fn centre_is_the_exact_pinhole_spacing() {
-        // f = 384 / tan(0.375) = 974.840 px; 2 atan(0.5 / f) = 1.025809e-3 rad.
+        // f = 384 / tan(0.375) = 975.544 px; 2 atan(0.5 / f) = 1.025069e-3 rad.
         let f = focal_px(1024, 768, 0.75);
-        assert!((f - 974.840).abs() < 1e-3, "{f}");
+        assert!((f - 975.544).abs() < 1e-3, "{f}");
         let a = AlphaFrom::Centre.alpha_rad(1024, 768, 0.75);
-        assert!((a - 1.025_809e-3).abs() < 1e-9, "{a}");
+        assert!((a - 1.025_069e-3).abs() < 1e-9, "{a}");
     }
 
     #[test]
     fn corner_is_about_cos_squared_of_the_centre() {
-        // Corner pixel centre (511.5, 383.5): tan(theta) = 639.2 / 974.84,
-        // cos^2(theta) = 0.69930; the spacing is between cos^2 and cos of
+        // Corner pixel centre (511.5, 383.5): tan(theta) = 639.3 / 975.54,
+        // cos^2(theta) = 0.6996; the spacing is between cos^2 and cos of
         // theta times 1/f, nearer cos^2 along the longer (x) axis.
         let a = AlphaFrom::Corner.alpha_rad(1024, 768, 0.75);
         let f = focal_px(1024, 768, 0.75);
@@ -137,6 +137,8 @@ mod tests {
         assert!(a < AlphaFrom::Centre.alpha_rad(1024, 768, 0.75));
         let edge = ray_angle_rad([510.5, 0.5], [511.5, 0.5], f);
         assert!(a < edge);
+        // Hand value (acos of the normalized dot product of the two corner rays).
+        assert!((a - 7.708_160e-4).abs() < 1e-9, "{a}");
     }
 
     #[test]

@@ -175,7 +175,7 @@ mod tests {
         assert_eq!(ceil_log2(25.0), 5);
         assert_eq!(ceil_log2(32.0), 5);
         assert_eq!(ceil_log2(33.0), 6);
-        assert_eq!(ceil_log2(20_168.0), 15);
+        assert_eq!(ceil_log2(20_153.68), 15);
         assert_eq!(ceil_log2(f64::NAN), 0);
     }
 
@@ -190,9 +190,9 @@ mod tests {
 
     #[test]
     fn formula_15_fits_the_screen() {
-        // tan(0.375) = 0.393910, so 1.8 m fits at 1.8 / 0.787820 = 2.28478 m.
+        // tan(0.375) = 0.393627, so 1.8 m fits at 1.8 / 0.787253 = 2.28643 m.
         let d = dmin_fit_m(1.8, 0.75);
-        assert!(close(d, 2.284_78, 1e-5), "{d}");
+        assert!(close(d, 2.286_43, 1e-5), "{d}");
         // Back-substitution: the object spans exactly beta at that distance.
         assert!(close(2.0 * (0.5 * 1.8 / d).atan(), 0.75, 1e-12));
     }
@@ -200,13 +200,13 @@ mod tests {
     #[test]
     fn formulas_16_17_18_give_the_article_bits() {
         // At the limit of (15) l_TS = 2 Dmin tan(beta/2), so
-        // l_TS / dl = M tan(beta/2) / tan(alpha/2) = 25 * 0.393910 / 4.8828e-4 = 20168.
+        // l_TS / dl = M tan(beta/2) / tan(alpha/2) = 25 * 0.393627 / 4.8828e-4 = 20153.7.
         let dmin = 2.0;
         let l_ts = 2.0 * dmin * (0.375f64).tan();
         let lmax = lmax_m(dmin, 1.0 / 1024.0);
         let dl = dl_m(lmax, 25.0);
         assert!(close(dl, 7.8125e-5, 1e-6), "{dl}");
-        assert!(close(l_ts / dl, 20_168.0, 1e-4), "{}", l_ts / dl);
+        assert!(close(l_ts / dl, 20_153.68, 1e-6), "{}", l_ts / dl);
         assert_eq!(n_vertex_bits(l_ts, dl), 15);
         assert_eq!(n_offset_bits(lmax, dl), 5);
         assert_eq!(n_offset_bits(lmax, dl_m(lmax, 32.0)), 5);
@@ -224,11 +224,11 @@ mod tests {
 
     #[test]
     fn formula_19_for_table_2() {
-        // S_t = 0.4330127 * (1.953125155e-3)^2 = 1.651820e-6 m^2; 1.8 / S_t = 1.08971e6.
+        // S_t = 0.4330127 * (1.953125155e-3)^2 = 1.651813e-6 m^2; 1.8 / S_t = 1.089712e6.
         let n = ideal_triangle_count(1.8, lmax_m(2.0, 1.0 / 1024.0));
-        assert!(close(n, 1.089_71e6, 1e-5), "{n}");
+        assert!(close(n, 1.089_712e6, 1e-6), "{n}");
         let n = ideal_triangle_count(700.0, lmax_m(20.0, 1.0 / 1024.0));
-        assert!(close(n, 4.237_72e6, 1e-5), "{n}");
+        assert!(close(n, 4.237_769e6, 1e-6), "{n}");
         assert!(close(equilateral_area_m2(2.0), 3f64.sqrt(), 1e-15));
     }
 
@@ -252,8 +252,16 @@ mod tests {
         assert_eq!(sierpinski_levels(20.0, 20.0, 16), 2);
         assert_eq!(sierpinski_levels(20.0, 10.0, 1), 1);
         assert_eq!(sierpinski_triangle_count(4.2e6, 1), 16.8e6);
-        assert!(close(continuous_subdivided_count(1.0, 2.0, 5.0, 4), 1.0, 0.0));
-        assert!(close(continuous_subdivided_count(1.0, 2.0, 2.0, 4), 4.0, 1e-15));
+        assert!(close(
+            continuous_subdivided_count(1.0, 2.0, 5.0, 4),
+            1.0,
+            0.0
+        ));
+        assert!(close(
+            continuous_subdivided_count(1.0, 2.0, 2.0, 4),
+            4.0,
+            1e-15
+        ));
     }
 
     proptest! {

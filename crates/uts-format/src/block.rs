@@ -1,0 +1,428 @@
+//! A block (format-spec §4): the self-contained unit of the block stream.
+//!
+//! A block is a 48-byte record header (triangle count, payload length,
+//! bounding box in lattice units, normal cone, per-block bit widths, CRC-32)
+//! followed by a bit-packed payload of one or more strips. A block refers to
+//! nothing outside itself except the file header's lattice, so blocks can be
+//! decoded alone, in parallel, and culled by their bounds before decoding.
+//! The payload layout is the profile's ([`crate::profile_paper`],
+//! [`crate::profile_compact`]).
+
+use serde::Serialize;
+
+use crate::bits::{bit_length, padded, BitReader, OutOfBits};
+use crate::checksum::Crc32;
+use crate::error::FormatError;
+use crate::header::{Header, Profile};
+use crate::lattice::{LatticePoint, LatticeTriangle};
+use crate::normal_cone::{cone_of, NormalCone};
+use crate::strip::LatticeStrip;
+use crate::{profile_compact, profile_paper};
+
+/// Format constant: most triangles one block may hold.
+pub const MAX_BLOCK_TRIANGLES: u32 = 65535;
+/// Format constant: bytes of a block record header.
+pub const BLOCK_HEADER_BYTES: usize = 48;
+/// Format constant: tag of a block record.
+pub const TAG_BLOCK: u8 = b'B';
+/// Format constant: tag of the end record.
+pub const TAG_END: u8 = b'E';
+/// Format constant: widest explicit vertex index of the compact profile.
+pub const MAX_INDEX_BITS: u32 = 18;
+
+/// The per-block bit widths (block header bytes 40..44).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct BlockWidths {
+    /// Width of a strip-length field (`length - 1`), 0..=16 bits.
+    pub strip: u32,
+    /// Compact: width of a base-vertex coordinate relative to the block's
+    /// bounding-box minimum (`bit_length` of the largest box extent). Paper: 0.
+    pub base: u32,
+    /// Compact: width of one signed prediction-residual component, 2..=31.
+    /// Paper: 0 (the header's `paper_offset_bits` applies).
+    pub resid: u32,
+    /// Compact: width of an explicit vertex index, 0..=18. Paper: 0.
+    pub index: u32,
+}
+
+/// What a block cost and what it holds beside its triangles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct BlockStats {
+    /// Bytes of the whole record (header + payload).
+    pub record_bytes: u32,
+    /// Bytes of the payload.
+    pub payload_bytes: u32,
+    /// Bits of the payload actually used (before the final padding).
+    pub payload_bits: u64,
+    /// Strips in the block.
+    pub strips: u32,
+    /// Vertices sent (not reused) in the block.
+    pub new_vertices: u32,
+    /// Records that needed the escape (an absolute vertex instead of an
+    /// offset that did not fit its width).
+    pub escapes: u32,
+    /// The block's widths.
+    pub widths: BlockWidths,
+}
+
+/// One decoded block: what the renderer consumes.
+///
+/// Coordinates are lattice units (LSB steps): the position of a point `q` in
+/// metres is `Lattice::dequantize(q)` of the file header's lattice. A vertex
+/// shared by several triangles or blocks has bit-identical coordinates
+/// everywhere.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DecodedBlock {
+    /// Index of the block in the file (0-based).
+    pub index: u32,
+    /// Bounding box of the block's vertices, lattice units, `[min, max]`
+    /// inclusive; exact (the decoder checks it).
+    pub bbox_lsb: [[i32; 3]; 2],
+    /// Conservative cone of the block's triangle normals.
+    pub normal_cone: NormalCone,
+    /// The triangles, counter-clockwise, in strip order.
+    pub triangles: Vec<LatticeTriangle>,
+    /// Sizes, widths and escape count.
+    pub stats: BlockStats,
+}
+
+/// A problem inside a payload, before it is placed in the file.
+#[derive(Debug)]
+pub(crate) struct PayloadError {
+    pub bit: u64,
+    pub field: &'static str,
+    pub value: String,
+    pub expected: String,
+}
+
+impl From<OutOfBits> for PayloadError {
+    fn from(e: OutOfBits) -> Self {
+        PayloadError {
+            bit: e.bit,
+            field: "payload",
+            value: "end of payload".into(),
+            expected: "more bits (payload_bytes too small for triangle_count)".into(),
+        }
+    }
+}
+
+/// Everything a payload decoder needs from the record header.
+pub(crate) struct BlockContext {
+    pub triangle_count: u32,
+    pub bbox: [[i32; 3]; 2],
+    pub widths: BlockWidths,
+}
+
+impl BlockContext {
+    /// Checks that `v` lies in the block's bounding box.
+    #[inline]
+    pub fn check_inside(&self, v: [i64; 3], bit: u64, field: &'static str) -> Result<LatticePoint, PayloadError> {
+        for k in 0..3 {
+            if v[k] < self.bbox[0][k] as i64 || v[k] > self.bbox[1][k] as i64 {
+                return Err(PayloadError {
+                    bit,
+                    field,
+                    value: format!("vertex {v:?}"),
+                    expected: format!("inside the block bounding box {:?}", self.bbox),
+                });
+            }
+        }
+        Ok([v[0] as i32, v[1] as i32, v[2] as i32])
+    }
+}
+
+/// The parsed 48-byte record header of a block.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct RecordHeader {
+    pub triangle_count: u32,
+    pub payload_bytes: u32,
+    pub bbox: [[i32; 3]; 2],
+    pub axis_q: [i16; 3],
+    pub cos_q: i16,
+    pub widths: BlockWidths,
+    pub crc: u32,
+}
+
+fn i32_at(b: &[u8], o: usize) -> i32 {
+    i32::from_le_bytes(b[o..o + 4].try_into().expect("4 bytes"))
+}
+fn i16_at(b: &[u8], o: usize) -> i16 {
+    i16::from_le_bytes([b[o], b[o + 1]])
+}
+
+/// Upper bound on the payload bits of a block (decoders reject larger
+/// `payload_bytes` before reading, so memory stays bounded by the header).
+pub(crate) fn max_payload_bits(h: &Header, triangles: u32, w: &BlockWidths) -> u64 {
+    let n = h.n_vertex as u64;
+    let per = match h.profile {
+        Profile::Paper => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
+        Profile::Compact => {
+            w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64)
+        }
+    };
+    triangles as u64 * per
+}
+
+impl RecordHeader {
+    /// Parses and range-checks the record header (the tag is byte 0).
+    pub(crate) fn parse(h: &Header, b: &[u8; BLOCK_HEADER_BYTES], block: u32, offset: u64) -> Result<RecordHeader, FormatError> {
+        let bad = |field: &'static str, at: usize, value: String, expected: String| FormatError::BadField {
+            structure: "block",
+            block: Some(block),
+            offset: offset + at as u64,
+            field,
+            value,
+            expected,
+        };
+        if b[1] != 0 {
+            return Err(bad("reserved", 1, b[1].to_string(), "0".into()));
+        }
+        let triangle_count = u16::from_le_bytes([b[2], b[3]]) as u32;
+        if triangle_count == 0 || triangle_count > h.max_block_triangles {
+            return Err(bad(
+                "triangle_count",
+                2,
+                triangle_count.to_string(),
+                format!("1..={} (the header's max_block_triangles)", h.max_block_triangles),
+            ));
+        }
+        let payload_bytes = u32::from_le_bytes(b[4..8].try_into().expect("4 bytes"));
+        let mut bbox = [[0i32; 3]; 2];
+        for k in 0..3 {
+            bbox[0][k] = i32_at(b, 8 + 4 * k);
+            bbox[1][k] = i32_at(b, 20 + 4 * k);
+        }
+        let maxc = h.max_coordinate_lsb();
+        for k in 0..3 {
+            let (lo, hi) = (bbox[0][k] as i64, bbox[1][k] as i64);
+            if lo < 0 || hi > maxc || lo > hi {
+                return Err(bad(
+                    "bbox",
+                    8 + 4 * k,
+                    format!("[{lo}, {hi}] on axis {k}"),
+                    format!("0 <= min <= max <= {maxc} (2^n_vertex - 1)"),
+                ));
+            }
+        }
+        let axis_q = [i16_at(b, 32), i16_at(b, 34), i16_at(b, 36)];
+        let cos_q = i16_at(b, 38);
+        if cos_q < -32767 || (cos_q > -32767 && axis_q == [0; 3]) {
+            return Err(bad(
+                "normal_cone",
+                32,
+                format!("axis {axis_q:?} cos {cos_q}"),
+                "cos in -32767..=32767, axis non-zero unless cos = -32767".into(),
+            ));
+        }
+        let widths = BlockWidths {
+            strip: b[40] as u32,
+            base: b[41] as u32,
+            resid: b[42] as u32,
+            index: b[43] as u32,
+        };
+        if widths.strip > 16 {
+            return Err(bad("w_strip", 40, widths.strip.to_string(), "0..=16".into()));
+        }
+        match h.profile {
+            Profile::Paper => {
+                if widths.base != 0 || widths.resid != 0 || widths.index != 0 {
+                    return Err(bad("widths", 41, format!("{widths:?}"), "w_base = w_resid = w_index = 0 in the paper profile".into()));
+                }
+            }
+            Profile::Compact => {
+                let extent = (0..3).map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64).max().unwrap_or(0);
+                let want = bit_length(extent);
+                if widths.base != want {
+                    return Err(bad("w_base", 41, widths.base.to_string(), format!("{want} (bit length of the largest bbox extent)")));
+                }
+                if !(2..=31).contains(&widths.resid) {
+                    return Err(bad("w_resid", 42, widths.resid.to_string(), "2..=31".into()));
+                }
+                if widths.index > MAX_INDEX_BITS {
+                    return Err(bad("w_index", 43, widths.index.to_string(), format!("0..={MAX_INDEX_BITS}")));
+                }
+            }
+        }
+        let bound = max_payload_bits(h, triangle_count, &widths).div_ceil(8);
+        if payload_bytes as u64 > bound || payload_bytes == 0 {
+            return Err(bad(
+                "payload_bytes",
+                4,
+                payload_bytes.to_string(),
+                format!("1..={bound} for {triangle_count} triangles at these widths"),
+            ));
+        }
+        let crc = u32::from_le_bytes(b[44..48].try_into().expect("4 bytes"));
+        Ok(RecordHeader {
+            triangle_count,
+            payload_bytes,
+            bbox,
+            axis_q,
+            cos_q,
+            widths,
+            crc,
+        })
+    }
+}
+
+/// Encodes one block of strips (at most `max_block_triangles` triangles in
+/// all, every vertex inside `0 .. 2^n_vertex`) into its record bytes.
+pub fn encode_block(h: &Header, strips: &[LatticeStrip]) -> Result<(Vec<u8>, BlockStats), FormatError> {
+    let triangles: Vec<LatticeTriangle> = strips.iter().flat_map(|s| s.triangles()).collect();
+    let count = triangles.len() as u32;
+    if strips.is_empty() || count > h.max_block_triangles {
+        return Err(FormatError::InvalidInput(format!(
+            "a block needs 1..={} triangles, got {count}",
+            h.max_block_triangles
+        )));
+    }
+    let maxc = h.max_coordinate_lsb();
+    let mut bbox = [[i32::MAX; 3], [i32::MIN; 3]];
+    for t in &triangles {
+        for v in t {
+            for k in 0..3 {
+                if (v[k] as i64) < 0 || v[k] as i64 > maxc {
+                    return Err(FormatError::InvalidInput(format!(
+                        "vertex {v:?} is outside the lattice range 0..={maxc} of n_vertex = {}",
+                        h.n_vertex
+                    )));
+                }
+                bbox[0][k] = bbox[0][k].min(v[k]);
+                bbox[1][k] = bbox[1][k].max(v[k]);
+            }
+        }
+    }
+    let longest = strips.iter().map(|s| s.len()).max().unwrap_or(1) as u64;
+    let mut widths = BlockWidths {
+        strip: bit_length(longest - 1),
+        ..BlockWidths::default()
+    };
+    let mut stats = BlockStats {
+        strips: strips.len() as u32,
+        ..BlockStats::default()
+    };
+    let (payload, bits) = match h.profile {
+        Profile::Paper => profile_paper::encode(h, strips, &widths, &mut stats),
+        Profile::Compact => profile_compact::encode(strips, bbox, &mut widths, &mut stats),
+    };
+    stats.widths = widths;
+    stats.payload_bits = bits;
+    stats.payload_bytes = payload.len() as u32;
+    stats.record_bytes = (BLOCK_HEADER_BYTES + payload.len()) as u32;
+    let (axis_q, cos_q) = cone_of(&triangles);
+    let mut out = Vec::with_capacity(BLOCK_HEADER_BYTES + payload.len());
+    out.push(TAG_BLOCK);
+    out.push(0);
+    out.extend_from_slice(&(count as u16).to_le_bytes());
+    out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
+    for corner in bbox {
+        for c in corner {
+            out.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    for a in axis_q {
+        out.extend_from_slice(&a.to_le_bytes());
+    }
+    out.extend_from_slice(&cos_q.to_le_bytes());
+    out.extend_from_slice(&[widths.strip as u8, widths.base as u8, widths.resid as u8, widths.index as u8]);
+    let mut crc = Crc32::new();
+    crc.update(&out);
+    crc.update(&payload);
+    out.extend_from_slice(&crc.finish().to_le_bytes());
+    out.extend_from_slice(&payload);
+    Ok((out, stats))
+}
+
+/// Decodes a block from its 48 record-header bytes and its payload
+/// (already read; `payload.len()` must be the header's `payload_bytes`),
+/// checking the CRC and every "must" of format-spec §4-§6.
+pub(crate) fn decode_block(
+    h: &Header,
+    rh: &RecordHeader,
+    record_header: &[u8; BLOCK_HEADER_BYTES],
+    payload: Vec<u8>,
+    index: u32,
+    offset: u64,
+) -> Result<DecodedBlock, FormatError> {
+    let mut crc = Crc32::new();
+    crc.update(&record_header[..44]);
+    crc.update(&payload);
+    let computed = crc.finish();
+    if computed != rh.crc {
+        return Err(FormatError::Checksum {
+            what: "block",
+            block: Some(index),
+            offset,
+            stored: rh.crc,
+            computed,
+        });
+    }
+    let len = payload.len();
+    let buf = padded(payload);
+    let mut r = BitReader::new(&buf, len);
+    let ctx = BlockContext {
+        triangle_count: rh.triangle_count,
+        bbox: rh.bbox,
+        widths: rh.widths,
+    };
+    let mut triangles = Vec::with_capacity(rh.triangle_count as usize);
+    let mut stats = BlockStats {
+        widths: rh.widths,
+        payload_bytes: len as u32,
+        record_bytes: (BLOCK_HEADER_BYTES + len) as u32,
+        ..BlockStats::default()
+    };
+    let payload_offset = offset + BLOCK_HEADER_BYTES as u64;
+    let place = |e: PayloadError| FormatError::BadField {
+        structure: "payload",
+        block: Some(index),
+        offset: payload_offset + e.bit / 8,
+        field: e.field,
+        value: e.value,
+        expected: format!("{} (payload bit {})", e.expected, e.bit),
+    };
+    match h.profile {
+        Profile::Paper => profile_paper::decode(h, &ctx, &mut r, &mut triangles, &mut stats),
+        Profile::Compact => profile_compact::decode(&ctx, &mut r, &mut triangles, &mut stats),
+    }
+    .map_err(place)?;
+    stats.payload_bits = r.position();
+    // Padding: fewer than 8 bits left, all zero.
+    let rest = r.remaining();
+    let pad_bit = r.position();
+    if rest >= 8 || r.get(rest as u32).map_err(PayloadError::from).map_err(place)? != 0 {
+        return Err(place(PayloadError {
+            bit: pad_bit,
+            field: "padding",
+            value: format!("{rest} bits left, or non-zero"),
+            expected: "fewer than 8 zero bits after the last triangle".into(),
+        }));
+    }
+    // The stored box must be exact.
+    let mut bb = [[i32::MAX; 3], [i32::MIN; 3]];
+    for t in &triangles {
+        for v in t {
+            for k in 0..3 {
+                bb[0][k] = bb[0][k].min(v[k]);
+                bb[1][k] = bb[1][k].max(v[k]);
+            }
+        }
+    }
+    if bb != rh.bbox {
+        return Err(FormatError::BadField {
+            structure: "block",
+            block: Some(index),
+            offset: offset + 8,
+            field: "bbox",
+            value: format!("{:?}", rh.bbox),
+            expected: format!("the exact box of the decoded vertices {bb:?}"),
+        });
+    }
+    Ok(DecodedBlock {
+        index,
+        bbox_lsb: rh.bbox,
+        normal_cone: NormalCone::from_stored(rh.axis_q, rh.cos_q),
+        triangles,
+        stats,
+    })
+}

@@ -1,0 +1,109 @@
+//! The frame buffer's 24-bit payload: a triangle's plane normal in
+//! octahedral encoding (Meyer et al. 2010, "On floating-point normal
+//! vectors"), 12 bits per coordinate, computed from the integer normal with
+//! integer adds, one absolute value per axis and two divisions.
+//!
+//! The angle error of the code stays below 0.08 degrees (checked by a
+//! property test), far below the faceting error of any mesh the renderer draws.
+
+use glam::DVec3;
+
+const BITS: u32 = 12;
+const MAX: i64 = (1 << BITS) - 1;
+
+/// Octahedral code of a non-zero integer vector `n` (any length whose
+/// components fit in `|n_i| < 2^60`). The zero vector gets the code of +z.
+#[inline]
+pub fn encode_i64(n: [i64; 3]) -> u32 {
+    let l1 = n[0].abs() + n[1].abs() + n[2].abs();
+    if l1 == 0 {
+        return encode_i64([0, 0, 1]);
+    }
+    let (u, v) = if n[2] >= 0 {
+        (n[0], n[1])
+    } else {
+        (
+            (l1 - n[1].abs()) * n[0].signum_or_one(),
+            (l1 - n[0].abs()) * n[1].signum_or_one(),
+        )
+    };
+    // Map [-l1, l1] to [0, MAX] with rounding: (x + l1) * MAX / (2 l1).
+    let q = |x: i64| (((x + l1) as i128 * MAX as i128 + l1 as i128) / (2 * l1 as i128)) as u32;
+    (q(u) << BITS) | q(v)
+}
+
+/// Octahedral code of a floating-point vector (for the reference method).
+pub fn encode_f64(n: DVec3) -> u32 {
+    let m = n.abs().max_element();
+    if !(m > 0.0) || !m.is_finite() {
+        return encode_i64([0, 0, 1]);
+    }
+    let s = (1u64 << 50) as f64 / m;
+    encode_i64([(n.x * s) as i64, (n.y * s) as i64, (n.z * s) as i64])
+}
+
+/// The unit vector a code stands for.
+pub fn decode(code: u32) -> DVec3 {
+    let u = ((code >> BITS) as i64 & MAX) as f64 / MAX as f64 * 2.0 - 1.0;
+    let v = (code as i64 & MAX) as f64 / MAX as f64 * 2.0 - 1.0;
+    let z = 1.0 - u.abs() - v.abs();
+    let (x, y) = if z >= 0.0 {
+        (u, v)
+    } else {
+        ((1.0 - v.abs()) * sign1(u), (1.0 - u.abs()) * sign1(v))
+    };
+    DVec3::new(x, y, z).normalize()
+}
+
+fn sign1(x: f64) -> f64 {
+    if x >= 0.0 {
+        1.0
+    } else {
+        -1.0
+    }
+}
+
+trait SignumOrOne {
+    fn signum_or_one(self) -> i64;
+}
+
+impl SignumOrOne for i64 {
+    #[inline]
+    fn signum_or_one(self) -> i64 {
+        if self >= 0 {
+            1
+        } else {
+            -1
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #[test]
+        fn code_roundtrips_within_0_08_degrees(
+            x in -1000i64..1000, y in -1000i64..1000, z in -1000i64..1000
+        ) {
+            prop_assume!(x != 0 || y != 0 || z != 0);
+            let n = DVec3::new(x as f64, y as f64, z as f64).normalize();
+            let back = decode(encode_i64([x, y, z]));
+            let angle_deg = n.dot(back).clamp(-1.0, 1.0).acos().to_degrees();
+            prop_assert!(angle_deg < 0.08, "angle {angle_deg} deg for {n:?}");
+            let back_f = decode(encode_f64(n));
+            prop_assert!(n.dot(back_f).clamp(-1.0, 1.0).acos().to_degrees() < 0.08);
+        }
+    }
+
+    #[test]
+    fn axes_decode_exactly_enough() {
+        for n in [[0, 0, 5], [0, 0, -5], [3, 0, 0], [-3, 0, 0], [0, 9, 0], [0, -9, 0]] {
+            let d = decode(encode_i64(n));
+            let e = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64).normalize();
+            assert!(d.dot(e) > 0.99999, "{n:?} -> {d:?}");
+        }
+    }
+}

@@ -1,0 +1,236 @@
+//! The streaming renderer: consumes blocks of lattice triangles from any
+//! decoder, culls whole blocks by their bounds and normal cone, batches the
+//! rest and draws each batch on all cores (rayon) into one shared frame
+//! buffer. Memory: the frame buffer (8 bytes a sample) plus one batch of at
+//! most [`BATCH_TRIANGLES`] triangles — except for `reference`, which keeps
+//! every triangle to build its BVH in [`StreamRenderer::finish`].
+//!
+//! Output does not depend on thread count or block boundaries: the frame
+//! buffer keeps the minimum word per ray and counters are summed exactly.
+
+use std::time::Instant;
+
+use rayon::prelude::*;
+use serde::Serialize;
+use thiserror::Error;
+use uts_format::{Lattice, LatticeTriangle};
+
+use crate::camera::{Camera, CameraError, RayGrid};
+use crate::counters::Counters;
+use crate::cull::{cull_block, BlockBounds, Culled};
+use crate::exact;
+use crate::frame::Frame;
+use crate::framebuffer::FrameBuffer;
+use crate::options::{FaceCulling, Method, RenderOptions};
+use crate::paper;
+use crate::reference::Reference;
+use crate::transform::{LatticeBox, LatticeView, RangeError};
+
+/// Triangles drawn per parallel batch.
+pub const BATCH_TRIANGLES: usize = 1 << 16;
+const CHUNK: usize = 2048;
+
+/// Why a frame cannot be set up.
+#[derive(Debug, Error, Clone, PartialEq)]
+pub enum RenderError {
+    /// The camera is unusable.
+    #[error(transparent)]
+    Camera(#[from] CameraError),
+    /// The scene does not fit the fixed-point frame.
+    #[error(transparent)]
+    Range(#[from] RangeError),
+    /// The lattice step is not positive and finite.
+    #[error("lattice step dl = {0} m must be positive and finite")]
+    Lattice(f64),
+}
+
+/// Block and timing statistics of a frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct RenderStats {
+    /// Blocks offered.
+    pub blocks: u64,
+    /// Blocks skipped because they lie outside the view.
+    pub blocks_culled_view: u64,
+    /// Blocks skipped because all their triangles face away.
+    pub blocks_culled_facing: u64,
+    /// Triangles offered (including those in culled blocks).
+    pub triangles_streamed: u64,
+    /// Per-outcome counts of the triangles drawn.
+    pub counters: Counters,
+    /// Seconds spent drawing (stages 1-4, or BVH build plus trace).
+    pub draw_s: f64,
+    /// Seconds spent building the BVH (`reference` only).
+    pub bvh_build_s: f64,
+    /// Seconds spent tracing rays (`reference` only).
+    pub trace_s: f64,
+    /// Samples with a hit.
+    pub samples_covered: u64,
+    /// Fixed-point fraction bits `K` of the frame.
+    pub k_bits: u32,
+}
+
+/// A frame in progress.
+pub struct StreamRenderer {
+    opts: RenderOptions,
+    view: LatticeView,
+    lattice: Lattice,
+    fb: FrameBuffer,
+    batch: Vec<LatticeTriangle>,
+    kept: Vec<LatticeTriangle>,
+    stats: RenderStats,
+}
+
+/// A finished frame and its statistics.
+pub struct Rendered {
+    /// Per-sample hits.
+    pub frame: Frame,
+    /// The ray grid the frame was made with.
+    pub grid: RayGrid,
+    /// Statistics.
+    pub stats: RenderStats,
+}
+
+impl StreamRenderer {
+    /// Sets up a frame. `scene` must hold every vertex that will be drawn
+    /// (the packed file's lattice bounds); vertices outside it are rejected.
+    pub fn new(camera: &Camera, lattice: &Lattice, scene: LatticeBox, opts: RenderOptions) -> Result<StreamRenderer, RenderError> {
+        if !(lattice.dl_m > 0.0 && lattice.dl_m.is_finite()) || !lattice.origin_m.iter().all(|c| c.is_finite()) {
+            return Err(RenderError::Lattice(lattice.dl_m));
+        }
+        let grid = camera.ray_grid(opts.supersample.per_axis())?;
+        let view = LatticeView::new(&grid, lattice, scene)?;
+        let stats = RenderStats {
+            k_bits: view.k_bits,
+            ..RenderStats::default()
+        };
+        Ok(StreamRenderer {
+            opts,
+            fb: FrameBuffer::new(grid.width, grid.height),
+            view,
+            lattice: *lattice,
+            batch: Vec::new(),
+            kept: Vec::new(),
+            stats,
+        })
+    }
+
+    /// The transformed view.
+    pub fn view(&self) -> &LatticeView {
+        &self.view
+    }
+
+    /// Offers one block of triangles, with its bounds if the decoder knows
+    /// them (then a block outside the view or facing away is skipped whole).
+    pub fn render_block(&mut self, tris: &[LatticeTriangle], bounds: Option<&BlockBounds>) {
+        self.stats.blocks += 1;
+        self.stats.triangles_streamed += tris.len() as u64;
+        if let Some(b) = bounds {
+            match cull_block(&self.view, b, self.opts.culling == FaceCulling::Back) {
+                Some(Culled::View) => {
+                    self.stats.blocks_culled_view += 1;
+                    return;
+                }
+                Some(Culled::Facing) => {
+                    self.stats.blocks_culled_facing += 1;
+                    return;
+                }
+                None => {}
+            }
+        }
+        if self.opts.method == Method::Reference {
+            self.kept.extend_from_slice(tris);
+            return;
+        }
+        let mut rest = tris;
+        while !rest.is_empty() {
+            let room = BATCH_TRIANGLES - self.batch.len();
+            let take = room.min(rest.len());
+            if self.batch.is_empty() && take == BATCH_TRIANGLES {
+                self.draw(&rest[..take]);
+            } else {
+                self.batch.extend_from_slice(&rest[..take]);
+                if self.batch.len() == BATCH_TRIANGLES {
+                    let b = std::mem::take(&mut self.batch);
+                    self.draw(&b);
+                    self.batch = b;
+                    self.batch.clear();
+                }
+            }
+            rest = &rest[take..];
+        }
+    }
+
+    fn draw(&mut self, tris: &[LatticeTriangle]) {
+        let t0 = Instant::now();
+        let (view, fb, opts) = (&self.view, &self.fb, self.opts);
+        let c = tris
+            .par_chunks(CHUNK)
+            .map(|chunk| {
+                let mut c = Counters::default();
+                match opts.method {
+                    Method::Paper => paper::draw_all(view, fb, chunk, opts.culling, opts.subdivision, &mut c),
+                    Method::Exact => exact::draw_all(view, fb, chunk, opts.culling, &mut c),
+                    Method::Reference => unreachable!("the reference keeps its triangles"),
+                }
+                c.triangles = chunk.len() as u64;
+                c
+            })
+            .reduce(Counters::default, |mut a, b| {
+                a.add(&b);
+                a
+            });
+        self.stats.counters.add(&c);
+        self.stats.draw_s += t0.elapsed().as_secs_f64();
+    }
+
+    /// Draws what is left and decodes the frame.
+    pub fn finish(mut self) -> Rendered {
+        let words = if self.opts.method == Method::Reference {
+            let t0 = Instant::now();
+            let kept: Vec<LatticeTriangle> = self
+                .kept
+                .iter()
+                .filter(|t| t.iter().all(|q| self.view.scene.contains(q)))
+                .copied()
+                .collect();
+            self.stats.counters.triangles = self.kept.len() as u64;
+            self.stats.counters.out_of_range = (self.kept.len() - kept.len()) as u64;
+            let r = Reference::build(&kept);
+            self.stats.bvh_build_s = t0.elapsed().as_secs_f64();
+            let t1 = Instant::now();
+            let near_lsb = self.view.grid.near_m / self.lattice.dl_m;
+            let w = r.trace(&self.view.grid, self.view.eye_lsb, near_lsb, self.opts.culling);
+            self.stats.trace_s = t1.elapsed().as_secs_f64();
+            self.stats.draw_s = t0.elapsed().as_secs_f64();
+            w
+        } else {
+            let b = std::mem::take(&mut self.batch);
+            if !b.is_empty() {
+                self.draw(&b);
+            }
+            self.fb.words()
+        };
+        let g = self.view.grid;
+        let frame = Frame::from_words(g.width, g.height, g.k, &words, self.lattice.dl_m);
+        self.stats.samples_covered = frame.covered() as u64;
+        Rendered {
+            frame,
+            grid: g,
+            stats: self.stats,
+        }
+    }
+}
+
+/// Renders a whole triangle slice as one block (convenience for tests,
+/// benches and in-memory meshes).
+pub fn render_triangles(
+    camera: &Camera,
+    lattice: &Lattice,
+    tris: &[LatticeTriangle],
+    opts: RenderOptions,
+) -> Result<Rendered, RenderError> {
+    let scene = LatticeBox::around(tris).unwrap_or(LatticeBox { min: [0; 3], max: [0; 3] });
+    let mut r = StreamRenderer::new(camera, lattice, scene, opts)?;
+    r.render_block(tris, None);
+    Ok(r.finish())
+}

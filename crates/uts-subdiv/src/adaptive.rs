@@ -1,0 +1,411 @@
+//! Adaptive, conforming subdivision to the edge bound Lmax of condition (1).
+//!
+//! 1. **Per-edge counts** from each edge's own length: edge `e` is cut into
+//!    `n_e = ceil(L_e / Lmax)` pieces at uniform curve parameters; where the
+//!    scheme's curve makes a piece's chord longer than the target, `n_e`
+//!    grows until none is. Counts depend only on the edge, so both of its
+//!    triangles agree.
+//! 2. **Exact prediction**: each triangle yields `B + 2 I - 2` triangles
+//!    ([`crate::tessellate::predicted_triangles`]); their sum is checked
+//!    against the limit before any output is allocated. Midpoint fix-ups
+//!    (counted in the report) add two triangles each.
+//! 3. **Edge points** are evaluated once per edge in canonical order (from
+//!    the lower vertex index, parameter `i / n_e`) and stored once; every
+//!    triangle that uses the edge refers to the same vertex. The triangle
+//!    recomputes the same points with the same function and arguments for
+//!    its own measurements, which gives bitwise the same values.
+//! 4. **Triangles** are tessellated in fixed chunks of [`CHUNK`] input
+//!    triangles, in parallel waves, and appended in chunk order: the output
+//!    is the same for any thread count.
+//!
+//! Vertex order of the output: the welded input vertices, then edge points
+//! by edge (sorted by endpoints), then interior points by triangle.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use glam::{DVec3, Vec3};
+use rayon::prelude::*;
+use uts_mesh::Mesh;
+
+use crate::normals::{edge_data, Prepared};
+use crate::scheme::{edge_point, interior_point, EdgeData, Scheme, TriCtx};
+use crate::tessellate::{predicted_triangles, ring_starts, tessellate, Flat, Tess};
+use crate::{GenStats, Progress, SubdivError};
+
+/// Input triangles per chunk (the unit of parallel work and of ordering).
+pub const CHUNK: usize = 256;
+/// Interior lattice spacing as a fraction of the target edge length.
+pub const LATTICE_SPACING: f64 = 0.97;
+/// Largest split count of one edge.
+pub const MAX_EDGE_COUNT: u32 = 1 << 20;
+
+const FLAG: u32 = 1 << 31;
+
+/// The target edge length: Lmax less a margin for rounding the output
+/// coordinates to `f32`.
+pub fn target_length_m(lmax_m: f64, max_abs_coord_m: f64) -> f64 {
+    lmax_m * (1.0 - 1e-6) - 4.0 * max_abs_coord_m * f32::EPSILON as f64
+}
+
+/// Per-edge plan: data, split count, stretch of the curve.
+#[derive(Clone, Debug)]
+pub struct EdgePlan {
+    /// What the schemes see of the edge.
+    pub data: EdgeData,
+    /// Split count (pieces).
+    pub count: u32,
+    /// Longest piece chord over the flat piece length (>= 1 on curves).
+    pub stretch: f64,
+    /// Number of separate curves (2 for plain PN at split normals).
+    pub curves: u8,
+}
+
+/// Chooses the split count of one edge.
+pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
+    let chord = data.p[0].distance(data.p[1]);
+    let curves = if scheme.cracks_at_split_normals() && data.split() {
+        2
+    } else {
+        1
+    };
+    let mut n = ((chord / target_m).ceil() as u32).clamp(1, MAX_EDGE_COUNT);
+    let mut longest;
+    loop {
+        longest = 0.0f64;
+        for side in 0..curves as usize {
+            let mut prev = data.p[0];
+            for i in 1..=n {
+                let q = if i == n {
+                    data.p[1]
+                } else {
+                    edge_point(scheme, &data, side, i as f64 / n as f64)
+                };
+                longest = longest.max(prev.distance(q));
+                prev = q;
+            }
+        }
+        if longest <= target_m || n >= MAX_EDGE_COUNT || !longest.is_finite() {
+            break;
+        }
+        let grow = ((n as f64 * longest / target_m).ceil() as u32).max(n + 1);
+        n = grow.min(MAX_EDGE_COUNT);
+    }
+    let flat_piece = chord / n as f64;
+    let stretch = if flat_piece > 0.0 {
+        (longest / flat_piece).max(1.0)
+    } else {
+        1.0
+    };
+    EdgePlan {
+        data,
+        count: n,
+        stretch,
+        curves,
+    }
+}
+
+struct ChunkOut {
+    points: Vec<Vec3>,
+    tris: Vec<[u32; 3]>,
+    folds: u64,
+    fixups: u64,
+    zipped: u64,
+}
+
+/// Runs the adaptive subdivision of a prepared mesh.
+///
+/// # Errors
+/// [`SubdivError::TooManyTriangles`] when the exact prediction exceeds
+/// `max_triangles`, [`SubdivError::TooManyVertices`] past 31-bit indices.
+pub fn run(
+    prep: &Prepared,
+    scheme: Scheme,
+    lmax_m: f64,
+    max_triangles: u64,
+    progress: Option<Progress>,
+) -> Result<(Mesh, GenStats), SubdivError> {
+    let t0 = Instant::now();
+    let max_abs = prep
+        .positions
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+    let target = target_length_m(lmax_m, max_abs);
+    if !(target > 0.0) {
+        return Err(SubdivError::BadLmax { lmax_m });
+    }
+    let plans: Vec<EdgePlan> = (0..prep.edges.edges.len())
+        .into_par_iter()
+        .map(|e| plan_edge(scheme, edge_data(prep, e), target))
+        .collect();
+    let tris = &prep.mesh.triangles;
+    let h_of = |t: usize| -> f64 {
+        let s = prep.edges.tri_edges[t]
+            .iter()
+            .fold(1.0f64, |m, &e| m.max(plans[e as usize].stretch));
+        LATTICE_SPACING / s
+    };
+    let counts_of = |t: usize| prep.edges.tri_edges[t].map(|e| plans[e as usize].count);
+    let corners = |t: usize| tris[t].map(|i| prep.positions[i as usize]);
+    let (predicted, _interior_pred): (u64, u64) = (0..tris.len())
+        .into_par_iter()
+        .map(|t| {
+            let flat = Flat::new(&corners(t), target);
+            let p = predicted_triangles(&flat, counts_of(t), h_of(t));
+            let b: u64 = counts_of(t).iter().map(|&c| c as u64).sum();
+            (p, (p + 2).saturating_sub(b) / 2)
+        })
+        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+    if predicted > max_triangles {
+        return Err(SubdivError::TooManyTriangles {
+            predicted,
+            limit: max_triangles,
+            lmax_m,
+        });
+    }
+    // Edge point offsets.
+    let nv0 = prep.positions.len() as u64;
+    let mut offsets = Vec::with_capacity(plans.len());
+    let mut acc = nv0;
+    for p in &plans {
+        offsets.push(acc);
+        acc += (p.count as u64 - 1) * p.curves as u64;
+    }
+    let vertices_pred = acc + _interior_pred;
+    if vertices_pred >= FLAG as u64 {
+        return Err(SubdivError::TooManyVertices {
+            count: vertices_pred,
+        });
+    }
+    let plan_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+
+    let slack = |n: u64| n + n / 64 + 4096;
+    let mut positions: Vec<Vec3> = Vec::with_capacity(slack(vertices_pred) as usize);
+    positions.extend(prep.mesh.positions.iter().copied());
+    positions.resize(acc as usize, Vec3::ZERO);
+    {
+        let edge_slots = &mut positions[nv0 as usize..];
+        let mut rest: &mut [Vec3] = edge_slots;
+        let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
+        for p in &plans {
+            let (a, b) = rest.split_at_mut(((p.count - 1) * p.curves as u32) as usize);
+            slices.push(a);
+            rest = b;
+        }
+        slices
+            .into_par_iter()
+            .zip(plans.par_iter())
+            .for_each(|(s, p)| {
+                let n = p.count;
+                for side in 0..p.curves as usize {
+                    for i in 1..n {
+                        s[side * (n as usize - 1) + i as usize - 1] =
+                            edge_point(scheme, &p.data, side, i as f64 / n as f64).as_vec3();
+                    }
+                }
+            });
+    }
+
+    let done = AtomicU64::new(0);
+    let n_chunks = tris.len().div_ceil(CHUNK);
+    let wave = (rayon::current_num_threads() * 4).max(1);
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(slack(predicted) as usize);
+    let mut stats = GenStats {
+        predicted_triangles: predicted,
+        cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
+        plan_s,
+        ..GenStats::default()
+    };
+    let ctx = Ctx {
+        prep,
+        plans: &plans,
+        offsets: &offsets,
+        scheme,
+        target,
+        nv0: nv0 as u32,
+    };
+    for w0 in (0..n_chunks).step_by(wave) {
+        let outs: Vec<ChunkOut> = (w0..(w0 + wave).min(n_chunks))
+            .into_par_iter()
+            .map(|c| {
+                let r = c * CHUNK..((c + 1) * CHUNK).min(tris.len());
+                let o = ctx.chunk(r.clone(), &h_of);
+                done.fetch_add(r.len() as u64, Ordering::Relaxed);
+                o
+            })
+            .collect();
+        for o in outs {
+            let base = positions.len() as u64;
+            if base + o.points.len() as u64 >= FLAG as u64 {
+                return Err(SubdivError::TooManyVertices {
+                    count: base + o.points.len() as u64,
+                });
+            }
+            positions.extend_from_slice(&o.points);
+            triangles.extend(o.tris.iter().map(|t| {
+                t.map(|i| {
+                    if i & FLAG != 0 {
+                        (i & !FLAG) + base as u32
+                    } else {
+                        i
+                    }
+                })
+            }));
+            stats.folds += o.folds;
+            stats.fixup_points += o.fixups;
+            stats.zipped_triangles += o.zipped;
+        }
+        if triangles.len() as u64 > max_triangles.saturating_add(max_triangles / 16 + 1024) {
+            return Err(SubdivError::TooManyTriangles {
+                predicted: triangles.len() as u64,
+                limit: max_triangles,
+                lmax_m,
+            });
+        }
+        if let Some(p) = progress {
+            p(done.load(Ordering::Relaxed) as f64 / tris.len().max(1) as f64);
+        }
+    }
+    stats.generate_s = t1.elapsed().as_secs_f64();
+    Ok((Mesh::new(positions, triangles), stats))
+}
+
+struct Ctx<'a> {
+    prep: &'a Prepared,
+    plans: &'a [EdgePlan],
+    offsets: &'a [u64],
+    scheme: Scheme,
+    target: f64,
+    nv0: u32,
+}
+
+impl Ctx<'_> {
+    fn chunk(&self, range: std::ops::Range<usize>, h_of: &(dyn Fn(usize) -> f64 + Sync)) -> ChunkOut {
+        let mut out = ChunkOut {
+            points: Vec::new(),
+            tris: Vec::new(),
+            folds: 0,
+            fixups: 0,
+            zipped: 0,
+        };
+        let mut tess = Tess::default();
+        let mut ring_p: Vec<DVec3> = Vec::new();
+        let mut ring_id: Vec<u32> = Vec::new();
+        let mut ring_b: Vec<[f64; 3]> = Vec::new();
+        let prep = self.prep;
+        for t in range {
+            let tri = prep.mesh.triangles[t];
+            let te = prep.edges.tri_edges[t];
+            let p = tri.map(|i| prep.positions[i as usize]);
+            let n = prep.corner_normals[t];
+            let mut reversed = [false; 3];
+            let mut side = [0usize; 3];
+            let mut counts = [0u32; 3];
+            for k in 0..3 {
+                let e = &prep.edges.edges[te[k] as usize];
+                reversed[k] = tri[k] != e.v[0];
+                let plan = &self.plans[te[k] as usize];
+                side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
+                    1
+                } else {
+                    0
+                };
+                counts[k] = plan.count;
+            }
+            let ctx = TriCtx {
+                p,
+                n,
+                edges: te.map(|e| &self.plans[e as usize].data),
+                reversed,
+                side,
+            };
+            ring_p.clear();
+            ring_id.clear();
+            ring_b.clear();
+            for k in 0..3 {
+                let plan = &self.plans[te[k] as usize];
+                let cnt = plan.count;
+                ring_p.push(p[k]);
+                ring_id.push(tri[k]);
+                let mut bc = [0.0; 3];
+                bc[k] = 1.0;
+                ring_b.push(bc);
+                for i in 1..cnt {
+                    let ic = if reversed[k] { cnt - i } else { i };
+                    let tc = ic as f64 / cnt as f64;
+                    ring_p.push(edge_point(self.scheme, &plan.data, side[k], tc));
+                    ring_id.push(
+                        (self.offsets[te[k] as usize]
+                            + (side[k] as u64) * (cnt as u64 - 1)
+                            + (ic as u64 - 1)) as u32,
+                    );
+                    let s = i as f64 / cnt as f64;
+                    let mut bc = [0.0; 3];
+                    bc[k] = 1.0 - s;
+                    bc[(k + 1) % 3] = s;
+                    ring_b.push(bc);
+                }
+            }
+            debug_assert_eq!(ring_starts(counts)[2] + counts[2], ring_p.len() as u32);
+            let flat = Flat::new(&p, self.target);
+            let scheme = self.scheme;
+            let eval = |b: [f64; 3]| interior_point(scheme, &ctx, b);
+            tessellate(&flat, counts, h_of(t), &ring_p, &eval, self.target, &mut tess);
+            out.fixups += tess.fixups as u64;
+            out.zipped += tess.zipped as u64;
+            let base = out.points.len() as u32;
+            let nb = ring_p.len() as u32;
+            out.points.extend(tess.interior_p.iter().map(|q| q.as_vec3()));
+            for lt in &tess.triangles {
+                let pos = |i: u32| {
+                    if i < nb {
+                        ring_p[i as usize]
+                    } else {
+                        tess.interior_p[(i - nb) as usize]
+                    }
+                };
+                let bar = |i: u32| {
+                    if i < nb {
+                        ring_b[i as usize]
+                    } else {
+                        tess.interior[(i - nb) as usize]
+                    }
+                };
+                let [a, b, c] = lt.map(pos);
+                let gn = (b - a).cross(c - a);
+                let bs = lt.map(bar);
+                let w = [0, 1, 2].map(|k| (bs[0][k] + bs[1][k] + bs[2][k]) / 3.0);
+                let pn = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
+                if gn.dot(pn) < 0.0 {
+                    out.folds += 1;
+                }
+                out.tris.push(lt.map(|i| {
+                    if i < nb {
+                        ring_id[i as usize]
+                    } else {
+                        FLAG | (base + i - nb)
+                    }
+                }));
+            }
+        }
+        let _ = self.nv0;
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::normals::{prepare, NormalSource};
+    use uts_mesh::procedural;
+
+    #[test]
+    fn straight_edge_count_is_the_ceiling() {
+        let p = prepare(&procedural::grid(1, 1, 1.0), NormalSource::Auto, 1.0);
+        let d = edge_data(&p, 0);
+        let plan = plan_edge(Scheme::Linear, d, 0.3);
+        assert_eq!(plan.count, 4);
+        assert_eq!(plan.stretch, 1.0);
+    }
+}

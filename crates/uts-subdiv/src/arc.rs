@@ -1,0 +1,162 @@
+//! Circular-arc point-normal interpolation: reproduces circles and spheres
+//! exactly from point-normal pairs (the "plane normals of neighbours
+//! converge" behaviour that method.md §3 asks for).
+//!
+//! **Edge curve.** For an edge `P0 → P1` with chord `c` (length `L`, unit
+//! `ĉ`) and normals `N0`, `N1`, each endpoint's tangent makes the angle
+//! `theta_i` with the chord, `sin theta0 = -ĉ·N0`, `sin theta1 = ĉ·N1`
+//! (positive where the surface bulges to the side the normals face). A
+//! circular arc makes equal angles at both ends, so uts uses the arc with
+//! `theta = (theta0 + theta1) / 2`, lying in the plane spanned by `ĉ` and
+//! the bulge direction `h` (the part of `N0 + N1` normal to the chord).
+//! With `psi = theta (2t - 1)` the point at parameter `t` is
+//! `M + ĉ L/2 · sin psi / sin theta + h L/2 · (cos psi - cos theta) / sin theta`,
+//! `M` the chord midpoint: uniform in arc angle, so equal parameter steps
+//! give equal chords. Two points on a circle with its normals give exactly
+//! that circle; the formula is symmetric in the two endpoints. The normal
+//! along the arc rotates with it (plus a linear share of the endpoints'
+//! out-of-plane parts), so arcs can be chained.
+//!
+//! **Interior.** Nielson's side-vertex construction: for each corner `k`,
+//! the point at the projection of `b` onto the opposite edge is taken on
+//! that edge's arc (with its arc normal), and a second arc from there to
+//! corner `k` is evaluated at `b_k`. The three results are averaged. On a
+//! sphere with exact normals every arc is a great-circle arc, so each of
+//! the three points lies on the sphere and their mean is within a tiny
+//! fraction of the edge length of it.
+//!
+//! **Limits.** An inflection (normals that tilt the same way, an S-shaped
+//! edge) has `theta0 ≈ -theta1` and gives a nearly straight edge: a circle
+//! cannot turn twice. `|theta|` is capped at [`MAX_THETA_RAD`] (a
+//! half-circle and a little), so flipped normals cannot throw a point
+//! further than about `0.7 L` from the chord.
+
+use glam::DVec3;
+
+/// Largest half-angle of an edge arc, radians (a little under 90°): keeps
+/// the bulge of an edge below its length even for contradictory normals.
+pub const MAX_THETA_RAD: f64 = 1.4;
+
+/// An evaluated arc point and the unit normal there.
+#[derive(Clone, Copy, Debug)]
+pub struct ArcPoint {
+    /// Position, metres.
+    pub p: DVec3,
+    /// Unit normal.
+    pub n: DVec3,
+}
+
+/// Point and normal at parameter `t` on the arc from `(p0, n0)` to `(p1, n1)`.
+#[inline]
+pub fn arc(p0: DVec3, n0: DVec3, p1: DVec3, n1: DVec3, t: f64) -> ArcPoint {
+    let c = p1 - p0;
+    let len = c.length();
+    let lerp_n = |a: DVec3, b: DVec3| (a * (1.0 - t) + b * t).normalize_or(a);
+    if len <= 0.0 || !len.is_finite() {
+        return ArcPoint {
+            p: p0 + c * t,
+            n: lerp_n(n0, n1),
+        };
+    }
+    let ch = c / len;
+    let s0 = (-ch.dot(n0)).clamp(-1.0, 1.0);
+    let s1 = ch.dot(n1).clamp(-1.0, 1.0);
+    let theta = (0.5 * (s0.asin() + s1.asin())).clamp(-MAX_THETA_RAD, MAX_THETA_RAD);
+    let hs = n0 + n1;
+    let hperp = hs - ch * hs.dot(ch);
+    let hl = hperp.length();
+    let mid = (p0 + p1) * 0.5;
+    if theta.abs() < 1e-9 || hl < 1e-12 {
+        return ArcPoint {
+            p: p0 + c * t,
+            n: lerp_n(n0, n1),
+        };
+    }
+    let h = hperp / hl;
+    let psi = theta * (2.0 * t - 1.0);
+    let st = theta.sin();
+    // cos psi - cos theta = 2 sin((theta + psi)/2) sin((theta - psi)/2).
+    let x = 0.5 * len * psi.sin() / st;
+    let y = len * ((theta + psi) * 0.5).sin() * ((theta - psi) * 0.5).sin() / st;
+    let p = mid + ch * x + h * y;
+    // In-plane arc normal, plus the endpoints' out-of-plane residuals.
+    let arc_n = |a: f64| h * a.cos() + ch * a.sin();
+    let r0 = n0 - arc_n(-theta);
+    let r1 = n1 - arc_n(theta);
+    let n = (arc_n(psi) + r0 * (1.0 - t) + r1 * t).normalize_or(lerp_n(n0, n1));
+    ArcPoint { p, n }
+}
+
+/// Point at `t` on the arc edge curve.
+#[inline]
+pub fn edge_point(p0: DVec3, n0: DVec3, p1: DVec3, n1: DVec3, t: f64) -> DVec3 {
+    arc(p0, n0, p1, n1, t).p
+}
+
+/// Side-vertex interior point of the triangle `p` (corner normals `n`) at
+/// barycentric `b`.
+#[inline]
+pub fn patch_point(p: &[DVec3; 3], n: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
+    let mut sum = DVec3::ZERO;
+    for k in 0..3 {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        let s = b[i] + b[j];
+        if s <= 1e-300 {
+            return p[k];
+        }
+        let e = arc(p[i], n[i], p[j], n[j], b[j] / s);
+        sum += arc(e.p, e.n, p[k], n[k], b[k]).p;
+    }
+    sum / 3.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_quarter_circle_is_reproduced() {
+        let (p0, p1) = (DVec3::X, DVec3::Y);
+        for t in [0.1, 0.25, 0.5, 0.9] {
+            let a = arc(p0, DVec3::X, p1, DVec3::Y, t);
+            assert!((a.p.length() - 1.0).abs() < 1e-14, "{t}: {:?}", a.p);
+            assert!((a.n - a.p).length() < 1e-14);
+        }
+        // Equal steps in t give equal chords.
+        let q = |t| edge_point(p0, DVec3::X, p1, DVec3::Y, t);
+        let d1 = (q(0.25) - q(0.0)).length();
+        let d2 = (q(0.5) - q(0.25)).length();
+        assert!((d1 - d2).abs() < 1e-14);
+    }
+
+    #[test]
+    fn symmetric_in_its_endpoints() {
+        let (p0, p1) = (DVec3::new(0.1, 0.2, 0.3), DVec3::new(1.0, -0.4, 0.2));
+        let n0 = DVec3::new(0.2, 0.1, 1.0).normalize();
+        let n1 = DVec3::new(-0.3, 0.4, 1.0).normalize();
+        let a = edge_point(p0, n0, p1, n1, 0.3);
+        let b = edge_point(p1, n1, p0, n0, 0.7);
+        assert!((a - b).length() < 1e-13);
+    }
+
+    #[test]
+    fn octant_interior_lies_on_the_sphere() {
+        let p = [DVec3::X, DVec3::Y, DVec3::Z];
+        let mut worst: f64 = 0.0;
+        for i in 0..=10 {
+            for j in 0..=(10 - i) {
+                let b = [i as f64 / 10.0, j as f64 / 10.0, (10 - i - j) as f64 / 10.0];
+                let q = patch_point(&p, &p, b);
+                worst = worst.max((q.length() - 1.0).abs());
+            }
+        }
+        assert!(worst < 5e-3, "radial error {worst}");
+    }
+
+    #[test]
+    fn flipped_normal_bulge_is_bounded() {
+        let (p0, p1) = (DVec3::ZERO, DVec3::X);
+        let q = edge_point(p0, DVec3::X * -1.0, p1, DVec3::X, 0.5);
+        assert!(q.length() < 0.75);
+    }
+}

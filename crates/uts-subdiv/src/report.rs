@@ -1,0 +1,177 @@
+//! The measures every subdivision is paired with (house style: every
+//! transform has a measure): the longest output edge against Lmax, the
+//! triangle count against the ideal count (19) of method.md,
+//! `N_t = S / ((sqrt 3 / 4) Lmax^2)` for the output's area `S`, and
+//! boundary / non-manifold edge counts before and after.
+//!
+//! Edge counts use a lean sort of packed 64-bit edge keys (24 bytes per
+//! triangle) rather than full adjacency, so measuring a large output stays
+//! inside the memory budget of the subdivision itself.
+
+use rayon::prelude::*;
+use serde::Serialize;
+use uts_mesh::Mesh;
+
+use crate::{NormalStats, Scheme};
+
+/// Boundary and non-manifold edge counts of a mesh.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+pub struct EdgeCounts {
+    /// Unique undirected edges.
+    pub edges: u64,
+    /// Edges used by one triangle.
+    pub boundary_edges: u64,
+    /// Edges used by more than two triangles.
+    pub non_manifold_edges: u64,
+}
+
+/// Counts unique, boundary and non-manifold edges.
+pub fn edge_counts(mesh: &Mesh) -> EdgeCounts {
+    let mut keys: Vec<u64> = mesh
+        .triangles
+        .par_iter()
+        .flat_map_iter(|t| {
+            (0..3).map(move |k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                ((a.min(b) as u64) << 32) | a.max(b) as u64
+            })
+        })
+        .collect();
+    keys.par_sort_unstable();
+    let mut c = EdgeCounts::default();
+    let mut i = 0;
+    while i < keys.len() {
+        let mut j = i + 1;
+        while j < keys.len() && keys[j] == keys[i] {
+            j += 1;
+        }
+        c.edges += 1;
+        match j - i {
+            1 => c.boundary_edges += 1,
+            2 => {}
+            _ => c.non_manifold_edges += 1,
+        }
+        i = j;
+    }
+    c
+}
+
+/// The ideal triangle count (19) for area `area_m2` at `lmax_m`.
+pub fn ideal_triangle_count(area_m2: f64, lmax_m: f64) -> f64 {
+    area_m2 / (3f64.sqrt() / 4.0 * lmax_m * lmax_m)
+}
+
+/// Measures of one mesh against Lmax.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Measures {
+    /// Longest edge chord, metres (from the stored `f32` positions).
+    pub longest_edge_m: f64,
+    /// Longest edge over Lmax (at most 1 for a UTS).
+    pub longest_edge_over_lmax: f64,
+    /// Surface area, square metres.
+    pub area_m2: f64,
+    /// The ideal count (19) for that area.
+    pub ideal_triangles: f64,
+    /// Triangles over the ideal count.
+    pub ratio_to_ideal: f64,
+    /// Edge counts.
+    pub edges: EdgeCounts,
+}
+
+/// Measures `mesh` against `lmax_m`.
+pub fn measure(mesh: &Mesh, lmax_m: f64) -> Measures {
+    let (longest, area) = mesh
+        .triangles
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
+            let l = a.distance(b).max(b.distance(c)).max(c.distance(a));
+            (l, 0.5 * (b - a).cross(c - a).length())
+        })
+        .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1 + y.1));
+    let ideal = ideal_triangle_count(area, lmax_m);
+    Measures {
+        longest_edge_m: longest,
+        longest_edge_over_lmax: longest / lmax_m,
+        area_m2: area,
+        ideal_triangles: ideal,
+        ratio_to_ideal: if ideal > 0.0 {
+            mesh.triangles.len() as f64 / ideal
+        } else {
+            0.0
+        },
+        edges: edge_counts(mesh),
+    }
+}
+
+/// Seconds spent per phase.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Phases {
+    /// Welding and normals.
+    pub prepare: f64,
+    /// Edge counts and the exact prediction.
+    pub plan: f64,
+    /// Generating the output.
+    pub generate: f64,
+    /// Measuring the output.
+    pub measure: f64,
+}
+
+/// Everything [`crate::subdivide`] did and measured.
+#[derive(Clone, Debug, Serialize)]
+pub struct SubdivReport {
+    /// The scheme.
+    pub scheme: Scheme,
+    /// Lmax, metres.
+    pub lmax_m: f64,
+    /// Input triangles (as read, before welding).
+    pub input_triangles: u64,
+    /// Edge counts of the welded input.
+    pub input_edges: EdgeCounts,
+    /// Output triangles predicted before allocation.
+    pub predicted_triangles: u64,
+    /// Output triangles.
+    pub output_triangles: u64,
+    /// Output vertices.
+    pub output_vertices: u64,
+    /// Measures of the output.
+    pub output: Measures,
+    /// Output triangles folded against their parent's normal.
+    pub folds: u64,
+    /// Midpoints inserted to keep stretched interior edges below Lmax.
+    pub fixup_points: u64,
+    /// Input triangles tessellated by the strip fallback (degenerate ones).
+    pub zipped_triangles: u64,
+    /// Edges given two curves (plain PN at split normals: cracks).
+    pub cracked_edges: u64,
+    /// What the normal stage found.
+    pub normals: NormalStats,
+    /// Seconds per phase.
+    pub seconds: Phases,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use uts_mesh::procedural;
+
+    #[test]
+    fn ideal_count_of_an_equilateral_triangle_is_one() {
+        let l = 0.5;
+        assert!((ideal_triangle_count(3f64.sqrt() / 4.0 * l * l, l) - 1.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn edge_counts_see_boundary_and_fins() {
+        let g = procedural::grid(2, 2, 1.0);
+        let c = edge_counts(&g);
+        assert_eq!(c.boundary_edges, 8);
+        assert_eq!(c.edges, 16);
+        let mut f = procedural::icosahedron();
+        let [a, b, _] = f.triangles[0];
+        f.positions.push(glam::Vec3::splat(3.0));
+        f.triangles.push([a, b, 12]);
+        let c = edge_counts(&f);
+        assert_eq!((c.non_manifold_edges, c.boundary_edges), (1, 2));
+    }
+}

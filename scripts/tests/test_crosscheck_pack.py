@@ -1,0 +1,52 @@
+"""``uts pack`` / ``uts unpack`` checked by ``crosscheck_pack.py``: both
+profiles on procedural meshes (subdivided first when the build has
+``uts subdivide``) and on every shared model as it is (long edges take the
+escape path), one Lmax each.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+import uts_common as uc
+from conftest import SHARED_MODELS, failed_checks, lmax_for, require_uts, run_script, shared_model
+
+PROFILES = ("paper", "compact")
+
+
+def pack_and_check(mesh: Path, lmax: float, profile: str, tmp_path: Path) -> dict:
+    require_uts("pack", "--json", "--profile")
+    require_uts("unpack", "-o")
+    require_uts("info", "--json")
+    packed = tmp_path / f"{mesh.stem}-{profile}.uts"
+    run = uc.run_uts(["pack", str(mesh), "-o", str(packed), "--lmax", repr(lmax), "--profile", profile])
+    assert run.returncode == 0, f"uts pack exit {run.returncode}: {run.stderr}"
+    assert run.json is not None, f"uts pack --json printed no object: {run.stdout[:300]}"
+    pj = tmp_path / "pack.json"
+    pj.write_text(json.dumps(run.json))
+    rc, rep = run_script("crosscheck_pack.py", mesh, packed, "--pack-json", pj)
+    assert rc == 0, failed_checks(rep)
+    return rep
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+@pytest.mark.parametrize("name,lmax", [("icosphere", 0.1), ("torus", 0.08), ("hemisphere", 0.1)])
+def test_procedural(procedural, tmp_path, name, lmax, profile):
+    mesh = procedural[name]
+    if uc.uts_subcommand_ready("subdivide", ("--lmax",))[0]:
+        sub = tmp_path / f"{name}-sub.ply"
+        run = uc.run_uts(["subdivide", str(mesh), "-o", str(sub), "--lmax", repr(lmax)], want_json=False)
+        assert run.returncode == 0, run.stderr
+        mesh = sub
+    rep = pack_and_check(mesh, lmax, profile, tmp_path)
+    assert rep["figures"]["bits_per_triangle"] > 0
+
+
+@pytest.mark.parametrize("profile", PROFILES)
+@pytest.mark.parametrize("name", sorted(SHARED_MODELS))
+def test_shared_model(tmp_path, name, profile):
+    src = shared_model(name)
+    pack_and_check(src, lmax_for(src, SHARED_MODELS[name]), profile, tmp_path)
