@@ -33,7 +33,12 @@ pub enum CostError {
 }
 
 /// Checks that `value` is finite and at least `min`.
-pub fn check_at_least(name: &'static str, value: f64, min: f64, hint: &'static str) -> Result<f64, CostError> {
+pub fn check_at_least(
+    name: &'static str,
+    value: f64,
+    min: f64,
+    hint: &'static str,
+) -> Result<f64, CostError> {
     if value.is_finite() && value >= min {
         Ok(value)
     } else {

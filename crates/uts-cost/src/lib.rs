@@ -22,6 +22,7 @@ pub mod measure;
 pub mod ops;
 pub mod pipeline;
 pub mod proposed;
+pub mod realtime;
 pub mod saarcor;
 pub mod scenes;
 pub mod simulate;

@@ -53,8 +53,9 @@ pub struct BlockCount {
     pub model_events: f64,
     /// Their operations.
     pub model_ops: OpCounts,
-    /// `counted / model` operations (all kinds).
-    pub ratio: f64,
+    /// `counted / model` operations (all kinds); `None` where the model
+    /// predicts none (child vertices at `S = 0`).
+    pub ratio: Option<f64>,
     /// Why they differ.
     pub why: &'static str,
 }
@@ -122,7 +123,11 @@ impl Default for MeasureOptions {
 }
 
 /// Renders the stream, counts, and compares with the model.
-pub fn measure(setup: &FrameSetup, blocks: &[StreamBlock<'_>], opts: &MeasureOptions) -> Result<Measurement, SimulateError> {
+pub fn measure(
+    setup: &FrameSetup,
+    blocks: &[StreamBlock<'_>],
+    opts: &MeasureOptions,
+) -> Result<Measurement, SimulateError> {
     let levels = Levels::from_samples(setup.options.supersample.count() as u64)?;
     let (_, c) = run_renderer(setup, blocks)?;
     let sim = run_datapath(setup, blocks)?;
@@ -155,7 +160,7 @@ pub fn measure(setup: &FrameSetup, blocks: &[StreamBlock<'_>], opts: &MeasureOpt
             counted_ops: co,
             model_events: me,
             model_ops: mo,
-            ratio: co.total() / mo.total(),
+            ratio: (mo.total() > 0.0).then(|| co.total() / mo.total()),
             why,
         }
     };
@@ -197,7 +202,9 @@ pub fn measure(setup: &FrameSetup, blocks: &[StreamBlock<'_>], opts: &MeasureOpt
             },
         ),
     ];
-    let counted_total = blocks_out.iter().fold(OpCounts::ZERO, |a, b| a + b.counted_ops);
+    let counted_total = blocks_out
+        .iter()
+        .fold(OpCounts::ZERO, |a, b| a + b.counted_ops);
     let model_total = model.total();
     let st = s.total();
     Ok(Measurement {
@@ -246,28 +253,44 @@ mod tests {
             64,
             48,
         );
-        let blocks = [StreamBlock { triangles: &tris, bounds: None, bits: 0.0 }];
+        let blocks = [StreamBlock {
+            triangles: &tris,
+            bounds: None,
+            bits: 0.0,
+        }];
         let setup = |ss| FrameSetup {
             camera: cam,
             lattice,
             scene,
-            options: RenderOptions::default().with_supersample(ss).with_culling(uts_render::FaceCulling::None),
+            options: RenderOptions::default()
+                .with_supersample(ss)
+                .with_culling(uts_render::FaceCulling::None),
         };
         let m1 = measure(&setup(Supersample::X1), &blocks, &MeasureOptions::default()).unwrap();
         assert!(m1.datapath_counters_equal);
         // Stage 1 sees every triangle: the vertex block is exact.
-        assert_eq!(m1.blocks[0].ratio, 1.0, "{:?}", m1.blocks[0]);
+        assert_eq!(m1.blocks[0].ratio, Some(1.0), "{:?}", m1.blocks[0]);
         // Sub-pixel triangles need no split at one sample per pixel.
         assert_eq!(m1.blocks[1].counted_events, 0.0);
+        assert_eq!(m1.blocks[1].ratio, None);
         // Every triangle is tested once, as (21a) assumes at S = 0.
-        assert_eq!(m1.blocks[2].ratio, 1.0, "{:?}", m1.blocks[2]);
-        assert_eq!(m1.blocks[3].ratio, 1.0);
+        assert_eq!(m1.blocks[2].ratio, Some(1.0), "{:?}", m1.blocks[2]);
+        assert_eq!(m1.blocks[3].ratio, Some(1.0));
         // At 16 samples per pixel the adaptive splits stay below (21a)'s.
-        let m16 = measure(&setup(Supersample::X16), &blocks, &MeasureOptions::default()).unwrap();
+        let m16 = measure(
+            &setup(Supersample::X16),
+            &blocks,
+            &MeasureOptions::default(),
+        )
+        .unwrap();
         assert!(m16.datapath_counters_equal);
         assert!(m16.blocks[1].counted_events > 0.0);
         assert!(m16.renderer_midpoints as f64 >= m16.blocks[1].counted_events);
-        assert!(m16.blocks[1].ratio <= 1.0 && m16.blocks[2].ratio <= 1.0, "{:?}", m16.blocks);
+        assert!(
+            m16.blocks[1].ratio.unwrap() <= 1.0 && m16.blocks[2].ratio.unwrap() <= 1.0,
+            "{:?}",
+            m16.blocks
+        );
         assert!(m16.counted_total.total() <= m16.model_total.total());
         // and the counted K_op falls with supersampling, as the model's does.
         assert!(m16.k_op_counted.all < m1.k_op_counted.all);

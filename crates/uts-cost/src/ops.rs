@@ -29,7 +29,13 @@ impl OpCounts {
 
     /// A count from its five columns, in Table 3's order.
     pub const fn new(add: f64, mul: f64, div: f64, cmp: f64, shift: f64) -> OpCounts {
-        OpCounts { add, mul, div, cmp, shift }
+        OpCounts {
+            add,
+            mul,
+            div,
+            cmp,
+            shift,
+        }
     }
 
     /// All operations together.
@@ -79,7 +85,13 @@ impl AddAssign for OpCounts {
 impl Mul<f64> for OpCounts {
     type Output = OpCounts;
     fn mul(self, k: f64) -> OpCounts {
-        OpCounts::new(self.add * k, self.mul * k, self.div * k, self.cmp * k, self.shift * k)
+        OpCounts::new(
+            self.add * k,
+            self.mul * k,
+            self.div * k,
+            self.cmp * k,
+            self.shift * k,
+        )
     }
 }
 

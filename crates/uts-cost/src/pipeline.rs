@@ -66,7 +66,12 @@ impl Hardware {
         if let Some(b) = self.bus_bits_per_clock {
             check_at_least("bus-bits-per-clock", b, 1e-9, "a positive finite width")?;
         }
-        check_at_least("input-buffer-bits", self.input_buffer_bits, 1.0, "a positive finite size")?;
+        check_at_least(
+            "input-buffer-bits",
+            self.input_buffer_bits,
+            1.0,
+            "a positive finite size",
+        )?;
         Ok(())
     }
 }
@@ -111,7 +116,11 @@ struct InS {
 }
 
 /// Simulates one unit on its share of the stream, clock by clock.
-fn unit(items: &[StreamItem], hw: &Hardware, bus_per_clock: Option<f64>) -> (u64, u64, u64, u64, u64) {
+fn unit(
+    items: &[StreamItem],
+    hw: &Hardware,
+    bus_per_clock: Option<f64>,
+) -> (u64, u64, u64, u64, u64) {
     let lanes = hw.lanes.max(1);
     let mut next = 0usize; // next item to enter stage 1
     let mut buffered = 0.0f64; // bits arrived for items not yet in stage 1
@@ -121,7 +130,8 @@ fn unit(items: &[StreamItem], hw: &Hardware, bus_per_clock: Option<f64>) -> (u64
     // the clock before, so it needs no register of its own here.
     let mut i = false;
     let mut p: bool;
-    let (mut clock, mut sub_stall, mut bus_stall, mut batches, mut v_busy) = (0u64, 0u64, 0u64, 0u64, 0u64);
+    let (mut clock, mut sub_stall, mut bus_stall, mut batches, mut v_busy) =
+        (0u64, 0u64, 0u64, 0u64, 0u64);
     if items.is_empty() {
         return (0, 0, 0, 0, 0);
     }
@@ -284,6 +294,13 @@ mod tests {
         let r = simulate(&vec![item(0, 16.0); 10], &Hardware::default()).unwrap();
         assert_eq!(r.batches, 0);
         assert!(r.clocks >= 10);
-        assert!(simulate(&[], &Hardware { lanes: 0, ..Hardware::default() }).is_err());
+        assert!(simulate(
+            &[],
+            &Hardware {
+                lanes: 0,
+                ..Hardware::default()
+            }
+        )
+        .is_err());
     }
 }

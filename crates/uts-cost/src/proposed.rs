@@ -38,7 +38,12 @@ impl ProposedParams {
     pub fn validate(&self) -> Result<(), CostError> {
         check_at_least("triangles", self.triangles, 0.0, "a finite count >= 0")?;
         check_at_least("rays", self.rays, 1.0, "a finite count >= 1")?;
-        check_at_least("tri-per-ray", self.tri_per_ray, 0.0, "a finite average >= 0")?;
+        check_at_least(
+            "tri-per-ray",
+            self.tri_per_ray,
+            0.0,
+            "a finite average >= 0",
+        )?;
         Ok(())
     }
 }
@@ -115,7 +120,10 @@ mod tests {
     fn one_level_adds_three_child_vertices_and_three_tests() {
         let c0 = proposed(&p(1.0, 1.0, 0.0, 0)).unwrap();
         let c1 = proposed(&p(1.0, 1.0, 0.0, 1)).unwrap();
-        assert_eq!(c1.total().total() - c0.total().total(), 3.0 * 11.0 + 3.0 * 4.0);
+        assert_eq!(
+            c1.total().total() - c0.total().total(),
+            3.0 * 11.0 + 3.0 * 4.0
+        );
     }
 
     #[test]

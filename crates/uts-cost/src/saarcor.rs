@@ -39,7 +39,12 @@ impl SaarcorParams {
     /// Checks the parameters.
     pub fn validate(&self) -> Result<(), CostError> {
         check_at_least("rays", self.rays, 1.0, "a finite count >= 1")?;
-        check_at_least("saarcor-tri-per-ray", self.tri_per_ray, 0.0, "a finite average >= 0")?;
+        check_at_least(
+            "saarcor-tri-per-ray",
+            self.tri_per_ray,
+            0.0,
+            "a finite average >= 0",
+        )?;
         check_at_least(
             "trav-per-tri",
             self.traversal_per_triangle,

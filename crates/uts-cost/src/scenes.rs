@@ -53,7 +53,11 @@ pub enum ArticleScene {
 
 impl ArticleScene {
     /// All three, in the order of Fig. 2.
-    pub const ALL: [ArticleScene; 3] = [ArticleScene::Ideal, ArticleScene::Cruiser, ArticleScene::Office];
+    pub const ALL: [ArticleScene; 3] = [
+        ArticleScene::Ideal,
+        ArticleScene::Cruiser,
+        ArticleScene::Office,
+    ];
 
     /// The scene's parameters.
     pub fn scene(self) -> Scene {

@@ -11,7 +11,9 @@ use uts_format::{Lattice, LatticeTriangle};
 use uts_render::cull::{cull_block, BlockBounds, Culled};
 use uts_render::framebuffer::FrameBuffer;
 use uts_render::options::Method;
-use uts_render::{Camera, Counters, Frame, LatticeBox, LatticeView, RenderError, RenderOptions, StreamRenderer};
+use uts_render::{
+    Camera, Counters, Frame, LatticeBox, LatticeView, RenderError, RenderOptions, StreamRenderer,
+};
 
 use crate::datapath::Datapath;
 use crate::error::CostError;
@@ -92,9 +94,15 @@ pub struct Simulated {
 }
 
 /// Runs the datapath over a stream.
-pub fn run_datapath(setup: &FrameSetup, blocks: &[StreamBlock<'_>]) -> Result<Simulated, SimulateError> {
+pub fn run_datapath(
+    setup: &FrameSetup,
+    blocks: &[StreamBlock<'_>],
+) -> Result<Simulated, SimulateError> {
     let opts = setup.options.with_method(Method::Paper);
-    let grid = setup.camera.ray_grid(opts.supersample.per_axis()).map_err(RenderError::from)?;
+    let grid = setup
+        .camera
+        .ray_grid(opts.supersample.per_axis())
+        .map_err(RenderError::from)?;
     let view = LatticeView::new(&grid, &setup.lattice, setup.scene).map_err(RenderError::from)?;
     let fb = FrameBuffer::new(grid.width, grid.height);
     let mut dp = Datapath::new();
@@ -105,12 +113,18 @@ pub fn run_datapath(setup: &FrameSetup, blocks: &[StreamBlock<'_>]) -> Result<Si
     for b in blocks {
         work.triangles += b.triangles.len() as u64;
         if let Some(bounds) = &b.bounds {
-            if let Some(Culled::View | Culled::Facing) = cull_block(&view, bounds, opts.culling == uts_render::FaceCulling::Back) {
+            if let Some(Culled::View | Culled::Facing) =
+                cull_block(&view, bounds, opts.culling == uts_render::FaceCulling::Back)
+            {
                 work.triangles_in_culled_blocks += b.triangles.len() as u64;
                 continue;
             }
         }
-        let per = if b.triangles.is_empty() { 0.0 } else { b.bits / b.triangles.len() as f64 };
+        let per = if b.triangles.is_empty() {
+            0.0
+        } else {
+            b.bits / b.triangles.len() as f64
+        };
         for t in b.triangles {
             c.triangles += 1;
             let w = dp.process(&view, &fb, t, opts.culling, opts.subdivision, &mut c);
@@ -130,11 +144,24 @@ pub fn run_datapath(setup: &FrameSetup, blocks: &[StreamBlock<'_>]) -> Result<Si
             };
             work.leaves_histogram[bin] += 1;
             bits += per;
-            items.push(StreamItem { record_bits: per, work: w });
+            items.push(StreamItem {
+                record_bits: per,
+                work: w,
+            });
         }
     }
-    work.bits_per_triangle = if items.is_empty() { 0.0 } else { bits / items.len() as f64 };
-    let frame = Frame::from_words(grid.width, grid.height, grid.k, &fb.words(), setup.lattice.dl_m);
+    work.bits_per_triangle = if items.is_empty() {
+        0.0
+    } else {
+        bits / items.len() as f64
+    };
+    let frame = Frame::from_words(
+        grid.width,
+        grid.height,
+        grid.k,
+        &fb.words(),
+        setup.lattice.dl_m,
+    );
     Ok(Simulated {
         items,
         counters: c,
@@ -144,7 +171,10 @@ pub fn run_datapath(setup: &FrameSetup, blocks: &[StreamBlock<'_>]) -> Result<Si
 }
 
 /// The software renderer's `paper` frame and counters for the same stream.
-pub fn run_renderer(setup: &FrameSetup, blocks: &[StreamBlock<'_>]) -> Result<(Frame, Counters), SimulateError> {
+pub fn run_renderer(
+    setup: &FrameSetup,
+    blocks: &[StreamBlock<'_>],
+) -> Result<(Frame, Counters), SimulateError> {
     let opts = setup.options.with_method(Method::Paper);
     let mut r = StreamRenderer::new(&setup.camera, &setup.lattice, setup.scene, opts)?;
     for b in blocks {
@@ -171,7 +201,12 @@ pub struct Agreement {
 
 /// Compares two frames and two sets of counters.
 pub fn agreement(sim: &Frame, sim_c: &Counters, rend: &Frame, rend_c: &Counters) -> Agreement {
-    let samples_equal = sim.hits.iter().zip(&rend.hits).filter(|(a, b)| a == b).count() as u64;
+    let samples_equal = sim
+        .hits
+        .iter()
+        .zip(&rend.hits)
+        .filter(|(a, b)| a == b)
+        .count() as u64;
     let samples = sim.hits.len() as u64;
     Agreement {
         samples,
@@ -201,7 +236,12 @@ pub struct SimulationReport {
 }
 
 /// Simulates a frame; with `check`, also renders it in software and compares.
-pub fn simulate_frame(setup: &FrameSetup, blocks: &[StreamBlock<'_>], hw: &Hardware, check: bool) -> Result<(SimulationReport, Simulated), SimulateError> {
+pub fn simulate_frame(
+    setup: &FrameSetup,
+    blocks: &[StreamBlock<'_>],
+    hw: &Hardware,
+    check: bool,
+) -> Result<(SimulationReport, Simulated), SimulateError> {
     let sim = run_datapath(setup, blocks)?;
     let pipeline = simulate(&sim.items, hw)?;
     let agreement = if check {
@@ -230,12 +270,19 @@ mod tests {
     use uts_render::quantize::quantize_mesh;
     use uts_render::{FaceCulling, Supersample};
 
-    fn setup(ss: Supersample, culling: FaceCulling, w: u32, h: u32) -> (FrameSetup, Vec<LatticeTriangle>) {
+    fn setup(
+        ss: Supersample,
+        culling: FaceCulling,
+        w: u32,
+        h: u32,
+    ) -> (FrameSetup, Vec<LatticeTriangle>) {
         let mesh = uts_mesh::procedural::icosphere(3);
         let (lattice, tris) = quantize_mesh(&mesh, 1e-3).unwrap();
         let scene = LatticeBox::around(&tris).unwrap();
         let camera = Camera::new(DVec3::new(0.3, 0.2, 3.5), DVec3::ZERO, DVec3::Y, 40.0, w, h);
-        let options = RenderOptions::default().with_supersample(ss).with_culling(culling);
+        let options = RenderOptions::default()
+            .with_supersample(ss)
+            .with_culling(culling);
         (
             FrameSetup {
                 camera,
@@ -259,8 +306,16 @@ mod tests {
                     cone: None,
                 };
                 let blocks = [
-                    StreamBlock { triangles: a, bounds: None, bits: 16.0 * a.len() as f64 },
-                    StreamBlock { triangles: b, bounds: Some(bounds), bits: 16.0 * b.len() as f64 },
+                    StreamBlock {
+                        triangles: a,
+                        bounds: None,
+                        bits: 16.0 * a.len() as f64,
+                    },
+                    StreamBlock {
+                        triangles: b,
+                        bounds: Some(bounds),
+                        bits: 16.0 * b.len() as f64,
+                    },
                 ];
                 let (r, sim) = simulate_frame(&s, &blocks, &Hardware::default(), true).unwrap();
                 let ag = r.agreement.unwrap();
@@ -282,7 +337,11 @@ mod tests {
     fn a_changed_datapath_would_be_caught() {
         // The check is not vacuous: a frame from another camera differs.
         let (s, tris) = setup(Supersample::X1, FaceCulling::Back, 48, 36);
-        let blocks = [StreamBlock { triangles: &tris, bounds: None, bits: 0.0 }];
+        let blocks = [StreamBlock {
+            triangles: &tris,
+            bounds: None,
+            bits: 0.0,
+        }];
         let sim = run_datapath(&s, &blocks).unwrap();
         let mut moved = s;
         moved.camera.eye_m[0] += 0.01;

@@ -91,7 +91,10 @@ impl UtsStream {
         Ok(UtsStream {
             header,
             blocks,
-            scene: scene.unwrap_or(LatticeBox { min: [0; 3], max: [0; 3] }),
+            scene: scene.unwrap_or(LatticeBox {
+                min: [0; 3],
+                max: [0; 3],
+            }),
         })
     }
 
@@ -115,7 +118,11 @@ impl UtsStream {
             blocks: self.blocks.len() as u64,
             triangles,
             bits,
-            bits_per_triangle: if triangles == 0 { 0.0 } else { bits / triangles as f64 },
+            bits_per_triangle: if triangles == 0 {
+                0.0
+            } else {
+                bits / triangles as f64
+            },
         }
     }
 
@@ -164,14 +171,30 @@ impl CameraChoice {
     /// rows at `D / Dmin`).
     pub fn camera(&self, s: &UtsStream, scale: f64) -> Camera {
         let v = s.header.view;
-        let width = self.width_px.or(v.map(|v| v.screen_width_px)).unwrap_or(1024);
-        let height = self.height_px.or(v.map(|v| v.screen_height_px)).unwrap_or(768);
+        let width = self
+            .width_px
+            .or(v.map(|v| v.screen_width_px))
+            .unwrap_or(1024);
+        let height = self
+            .height_px
+            .or(v.map(|v| v.screen_height_px))
+            .unwrap_or(768);
         let fov = self.fov_y_deg.unwrap_or_else(|| match v {
-            Some(v) => 2.0 * (0.5 * v.screen_height_px as f64 * v.alpha_rad).atan().to_degrees(),
+            Some(v) => {
+                2.0 * (0.5 * v.screen_height_px as f64 * v.alpha_rad)
+                    .atan()
+                    .to_degrees()
+            }
             None => DEFAULT_BETA_RAD.to_degrees(),
         });
-        let look = self.look_at_m.map(DVec3::from).unwrap_or_else(|| s.centre_m());
-        let dist = self.distance_m.unwrap_or_else(|| Self::default_distance_m(&s.header, fov)) * scale;
+        let look = self
+            .look_at_m
+            .map(DVec3::from)
+            .unwrap_or_else(|| s.centre_m());
+        let dist = self
+            .distance_m
+            .unwrap_or_else(|| Self::default_distance_m(&s.header, fov))
+            * scale;
         let dir = DVec3::from(self.direction.unwrap_or([0.0, 0.0, 1.0])).normalize_or(DVec3::Z);
         let eye = self.eye_m.map(DVec3::from).unwrap_or(look + dir * dist);
         let up = self.up.map(DVec3::from).unwrap_or_else(|| {

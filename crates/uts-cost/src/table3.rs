@@ -121,7 +121,13 @@ mod tests {
     fn sierpinski_counts_match_a_triangular_grid() {
         // Level S: a triangular grid with n = 2^S segments per edge has
         // (n+1)(n+2)/2 vertices and n^2 triangles.
-        let expect = [(0, 3, 1), (1, 6, 4), (2, 15, 16), (3, 45, 64), (4, 153, 256)];
+        let expect = [
+            (0, 3, 1),
+            (1, 6, 4),
+            (2, 15, 16),
+            (3, 45, 64),
+            (4, 153, 256),
+        ];
         for (s, v, k) in expect {
             let c = Sierpinski::new(s).unwrap();
             assert_eq!((c.vertices, c.triangles), (v, k), "level {s}");

@@ -1,6 +1,6 @@
 //! Bit writer and reader of block payloads.
 //!
-//! Bit order (normative, see format-spec §"Bitstream"): fields are packed
+//! Bit order (normative, see format-spec §5): fields are packed
 //! least-significant bit first; bit `i` of the payload is bit `i % 8` of
 //! byte `i / 8`. A field of width `w` occupies payload bits `p .. p + w`, its
 //! bit 0 at `p`. Signed fields are two's complement in `w` bits.

@@ -335,7 +335,7 @@ pub fn encode_block(h: &Header, strips: &[LatticeStrip]) -> Result<(Vec<u8>, Blo
 
 /// Decodes a block from its 48 record-header bytes and its payload
 /// (already read; `payload.len()` must be the header's `payload_bytes`),
-/// checking the CRC and every "must" of format-spec §4-§6.
+/// checking the CRC and every "must" of format-spec §4-§7.
 pub(crate) fn decode_block(
     h: &Header,
     rh: &RecordHeader,

@@ -1,4 +1,4 @@
-//! The streaming, `Read`-based decoder (format-spec §8): reads a packed
+//! The streaming, `Read`-based decoder (format-spec §10): reads a packed
 //! file front to back from any reader (a pipe included) and yields one
 //! [`DecodedBlock`] at a time.
 //!

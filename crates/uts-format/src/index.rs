@@ -1,4 +1,4 @@
-//! Random access through the block index (format-spec §7): open a raw file
+//! Random access through the block index (format-spec §8): open a raw file
 //! that can seek, read its footer, end record and index, then decode any
 //! block alone. zstd-transported files cannot seek into the compressed
 //! stream; decode them sequentially with [`crate::BlockReader`].

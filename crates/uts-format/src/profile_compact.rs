@@ -1,4 +1,4 @@
-//! The `compact` profile (format-spec §6): vertex reuse, parallelogram
+//! The `compact` profile (format-spec §7): vertex reuse, parallelogram
 //! prediction and per-block widths on the same strips as the paper profile.
 //!
 //! A strip in a mesh of `T` triangles adds one vertex per triangle, so a

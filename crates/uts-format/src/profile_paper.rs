@@ -1,4 +1,4 @@
-//! The `paper` profile (format-spec §5): the article's layout (formula (2))
+//! The `paper` profile (format-spec §6): the article's layout (formula (2))
 //! made correct.
 //!
 //! Per strip: a strip-length field, then the base triangle as 9 absolute

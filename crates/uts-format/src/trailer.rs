@@ -1,4 +1,4 @@
-//! The end record and footer (format-spec §7): totals, the block index for
+//! The end record and footer (format-spec §8): totals, the block index for
 //! random access, and a fixed 12-byte footer that points at the end record.
 //!
 //! ```text

@@ -31,9 +31,8 @@ pub(crate) fn encode(mesh: &Mesh) -> Result<Vec<u8>, WriteErrorKind> {
         }));
         views.len() - 1
     };
-    let floats = |v: &mut dyn Iterator<Item = f32>| -> Vec<u8> {
-        v.flat_map(|x| x.to_le_bytes()).collect()
-    };
+    let floats =
+        |v: &mut dyn Iterator<Item = f32>| -> Vec<u8> { v.flat_map(|x| x.to_le_bytes()).collect() };
 
     let mut min = [f32::INFINITY; 3];
     let mut max = [f32::NEG_INFINITY; 3];
@@ -53,13 +52,15 @@ pub(crate) fn encode(mesh: &Mesh) -> Result<Vec<u8>, WriteErrorKind> {
     if let Some(normals) = &mesh.normals {
         let data = floats(&mut normals.iter().flat_map(|p| p.to_array()));
         let v = push_view(&mut bin, &data, ARRAY_BUFFER);
-        accessors.push(json!({"bufferView": v, "componentType": FLOAT, "count": n, "type": "VEC3"}));
+        accessors
+            .push(json!({"bufferView": v, "componentType": FLOAT, "count": n, "type": "VEC3"}));
         attributes.insert("NORMAL".into(), json!(accessors.len() - 1));
     }
     if let Some(uvs) = &mesh.uvs {
         let data = floats(&mut uvs.iter().flat_map(|p| p.to_array()));
         let v = push_view(&mut bin, &data, ARRAY_BUFFER);
-        accessors.push(json!({"bufferView": v, "componentType": FLOAT, "count": n, "type": "VEC2"}));
+        accessors
+            .push(json!({"bufferView": v, "componentType": FLOAT, "count": n, "type": "VEC2"}));
         attributes.insert("TEXCOORD_0".into(), json!(accessors.len() - 1));
     }
     let data: Vec<u8> = mesh

@@ -52,7 +52,8 @@ fn err(message: impl Into<String>) -> ReadErrorKind {
 
 /// Checks a GLB container's header and chunk lengths against the file.
 fn check_glb(bytes: &[u8]) -> Result<(), ReadErrorKind> {
-    let u32_at = |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
+    let u32_at =
+        |o: usize| u32::from_le_bytes([bytes[o], bytes[o + 1], bytes[o + 2], bytes[o + 3]]);
     if bytes.len() < 12 {
         return Err(ReadErrorKind::Truncated {
             at: Location::Byte(0),
@@ -136,15 +137,21 @@ pub(crate) fn read(bytes: &[u8], base_dir: Option<&Path>) -> Result<Mesh, ReadEr
         while let Some((node, parent, mut path)) = stack.pop() {
             visits += 1;
             if visits > MAX_NODE_VISITS {
-                return Err(err(format!("the scene visits more than {MAX_NODE_VISITS} nodes")));
+                return Err(err(format!(
+                    "the scene visits more than {MAX_NODE_VISITS} nodes"
+                )));
             }
             if path.contains(&node.index()) {
-                return Err(err(format!("node {} is its own ancestor (a cycle)", node.index())));
+                return Err(err(format!(
+                    "node {} is its own ancestor (a cycle)",
+                    node.index()
+                )));
             }
             if path.len() >= MAX_NODE_DEPTH {
                 return Err(err(format!("nodes nest deeper than {MAX_NODE_DEPTH}")));
             }
-            let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
+            let local =
+                DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
             let world = parent * local;
             if let Some(mesh) = node.mesh() {
                 add_mesh(&mesh, world, &buffers, &mut out)?;
@@ -204,7 +211,10 @@ fn add_mesh(
     for prim in mesh.primitives() {
         let path = format!("mesh {} primitive {}", mesh.index(), prim.index());
         let mode = prim.mode();
-        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
             continue;
         }
         let pos_acc = prim
@@ -226,7 +236,11 @@ fn add_mesh(
             Mode::Triangles => tris.extend(indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]])),
             Mode::TriangleStrip => {
                 for (k, w) in indices.windows(3).enumerate() {
-                    tris.push(if k % 2 == 0 { [w[0], w[1], w[2]] } else { [w[1], w[0], w[2]] });
+                    tris.push(if k % 2 == 0 {
+                        [w[0], w[1], w[2]]
+                    } else {
+                        [w[1], w[0], w[2]]
+                    });
                 }
             }
             _ => {
@@ -266,7 +280,9 @@ fn add_mesh(
             Some(acc) if out.all_normals => {
                 let n = read_floats(&acc, 3, buffers, &path)?;
                 if n.len() != positions.len() {
-                    return Err(err(format!("{path}: NORMAL count differs from POSITION count")));
+                    return Err(err(format!(
+                        "{path}: NORMAL count differs from POSITION count"
+                    )));
                 }
                 out.normals.extend(n.chunks_exact(3).map(|c| {
                     let v = normal_matrix * DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
@@ -279,9 +295,12 @@ fn add_mesh(
             Some(acc) if out.all_uvs => {
                 let t = read_floats(&acc, 2, buffers, &path)?;
                 if t.len() / 2 != vcount {
-                    return Err(err(format!("{path}: TEXCOORD_0 count differs from POSITION count")));
+                    return Err(err(format!(
+                        "{path}: TEXCOORD_0 count differs from POSITION count"
+                    )));
                 }
-                out.uvs.extend(t.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
+                out.uvs
+                    .extend(t.chunks_exact(2).map(|c| Vec2::new(c[0], c[1])));
             }
             _ => out.all_uvs = false,
         }
@@ -300,12 +319,17 @@ fn accessor_bytes<'b>(
     if acc.sparse().is_some() {
         return Err(err(format!("{who}: sparse accessors are not supported")));
     }
-    let view = acc
-        .view()
-        .ok_or_else(|| err(format!("{who}: an accessor without a bufferView is not supported")))?;
-    let buf = buffers
-        .get(view.buffer().index())
-        .ok_or_else(|| err(format!("{who}: buffer {} is missing", view.buffer().index())))?;
+    let view = acc.view().ok_or_else(|| {
+        err(format!(
+            "{who}: an accessor without a bufferView is not supported"
+        ))
+    })?;
+    let buf = buffers.get(view.buffer().index()).ok_or_else(|| {
+        err(format!(
+            "{who}: buffer {} is missing",
+            view.buffer().index()
+        ))
+    })?;
     let view_end = view
         .offset()
         .checked_add(view.length())
@@ -324,7 +348,9 @@ fn accessor_bytes<'b>(
     let elem = acc.size();
     let stride = view.stride().unwrap_or(elem);
     if stride < elem {
-        return Err(err(format!("{who}: byteStride {stride} is smaller than an element ({elem} bytes)")));
+        return Err(err(format!(
+            "{who}: byteStride {stride} is smaller than an element ({elem} bytes)"
+        )));
     }
     let count = acc.count();
     if count == 0 {
@@ -349,19 +375,35 @@ fn component(dt: DataType, normalized: bool, b: &[u8]) -> f32 {
     match dt {
         DataType::I8 => {
             let v = b[0] as i8 as f32;
-            if normalized { (v / 127.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 127.0).max(-1.0)
+            } else {
+                v
+            }
         }
         DataType::U8 => {
             let v = b[0] as f32;
-            if normalized { v / 255.0 } else { v }
+            if normalized {
+                v / 255.0
+            } else {
+                v
+            }
         }
         DataType::I16 => {
             let v = i16::from_le_bytes([b[0], b[1]]) as f32;
-            if normalized { (v / 32767.0).max(-1.0) } else { v }
+            if normalized {
+                (v / 32767.0).max(-1.0)
+            } else {
+                v
+            }
         }
         DataType::U16 => {
             let v = u16::from_le_bytes([b[0], b[1]]) as f32;
-            if normalized { v / 65535.0 } else { v }
+            if normalized {
+                v / 65535.0
+            } else {
+                v
+            }
         }
         DataType::U32 => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
         DataType::F32 => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
@@ -406,7 +448,9 @@ fn read_indices(
     path: &str,
 ) -> Result<Vec<u32>, ReadErrorKind> {
     let dt = acc.data_type();
-    if acc.dimensions() != Dimensions::Scalar || !matches!(dt, DataType::U8 | DataType::U16 | DataType::U32) {
+    if acc.dimensions() != Dimensions::Scalar
+        || !matches!(dt, DataType::U8 | DataType::U16 | DataType::U32)
+    {
         return Err(err(format!(
             "{path} accessor {}: indices must be unsigned byte, short or int scalars",
             acc.index()

@@ -27,10 +27,10 @@ mod glb_write;
 mod gltf_read;
 mod obj_read;
 mod obj_write;
-pub mod polygon;
 mod ply_header;
 mod ply_read;
 mod ply_write;
+pub mod polygon;
 pub mod report;
 mod stl_read;
 
@@ -144,7 +144,10 @@ fn validated(m: &Mesh) -> Result<(), ReadErrorKind> {
         MeshError::NonFinite { vertex, value } => ReadErrorKind::NonFinite {
             at: Location::Whole,
             vertex: vertex as u64,
-            value: value.into_iter().find(|c| !c.is_finite()).unwrap_or(f32::NAN) as f64,
+            value: value
+                .into_iter()
+                .find(|c| !c.is_finite())
+                .unwrap_or(f32::NAN) as f64,
         },
         other => ReadErrorKind::Syntax {
             at: Location::Whole,

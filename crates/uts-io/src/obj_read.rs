@@ -39,6 +39,9 @@ pub(crate) fn read(bytes: &[u8]) -> Result<Mesh, ReadErrorKind> {
         }
     })?;
     validate_lines(text)?;
+    // `..Default::default()` covers the fields that tobj's optional
+    // features (`merging`, `reordering`) add when another crate enables them.
+    #[allow(clippy::needless_update)]
     let options = tobj::LoadOptions {
         single_index: true,
         triangulate: false,
@@ -73,7 +76,11 @@ fn assemble(models: &[tobj::Model]) -> Result<Mesh, ReadErrorKind> {
         mesh.positions.extend_from_slice(&local);
         if let Some(nv) = normals.as_mut() {
             if m.normals.len() == 3 * n {
-                nv.extend(m.normals.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+                nv.extend(
+                    m.normals
+                        .chunks_exact(3)
+                        .map(|c| Vec3::new(c[0], c[1], c[2])),
+                );
             } else {
                 normals = None;
             }
@@ -244,7 +251,11 @@ fn validate_lines(text: &str) -> Result<(), ReadErrorKind> {
                                     vertex_count: count,
                                 });
                             }
-                            let what = if slot == 1 { "texture coordinate" } else { "normal" };
+                            let what = if slot == 1 {
+                                "texture coordinate"
+                            } else {
+                                "normal"
+                            };
                             return Err(ReadErrorKind::Syntax {
                                 at,
                                 message: format!(
@@ -291,23 +302,41 @@ mod tests {
     fn errors_name_the_line() {
         assert!(matches!(
             err("v 0 0 0\nv 1 x 0\n"),
-            ReadErrorKind::NotANumber { at: Location::Line(2), .. }
+            ReadErrorKind::NotANumber {
+                at: Location::Line(2),
+                ..
+            }
         ));
         assert!(matches!(
             err("v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n"),
-            ReadErrorKind::NonFinite { at: Location::Line(3), vertex: 2, .. }
+            ReadErrorKind::NonFinite {
+                at: Location::Line(3),
+                vertex: 2,
+                ..
+            }
         ));
         assert!(matches!(
             err("v 0 0 0\nv 1 0 1e39\n"),
-            ReadErrorKind::NonFinite { at: Location::Line(2), .. }
+            ReadErrorKind::NonFinite {
+                at: Location::Line(2),
+                ..
+            }
         ));
         assert!(matches!(
             err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n"),
-            ReadErrorKind::IndexOutOfRange { at: Location::Line(4), index: 4, vertex_count: 3 }
+            ReadErrorKind::IndexOutOfRange {
+                at: Location::Line(4),
+                index: 4,
+                vertex_count: 3
+            }
         ));
         assert!(matches!(
             err("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n"),
-            ReadErrorKind::IndexOutOfRange { at: Location::Line(4), index: 0, .. }
+            ReadErrorKind::IndexOutOfRange {
+                at: Location::Line(4),
+                index: 0,
+                ..
+            }
         ));
         assert!(matches!(err("v 0 0 0\n"), ReadErrorKind::Empty));
         assert!(matches!(err(""), ReadErrorKind::Empty));

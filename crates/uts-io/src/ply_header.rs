@@ -155,7 +155,10 @@ pub(crate) fn parse(bytes: &[u8]) -> Result<Header, ReadErrorKind> {
         let keyword = w.next();
         if line_no == 1 {
             if text.trim() != "ply" {
-                return Err(syntax(1, "a PLY file must start with the line `ply`".into()));
+                return Err(syntax(
+                    1,
+                    "a PLY file must start with the line `ply`".into(),
+                ));
             }
             continue;
         }
@@ -290,11 +293,17 @@ mod tests {
     fn unknown_type_and_format_are_typed_errors() {
         assert!(matches!(
             parse(b"ply\nformat ascii 1.0\nelement vertex 1\nproperty float128 x\nend_header\n"),
-            Err(ReadErrorKind::UnknownPlyType { at: Location::Line(4), .. })
+            Err(ReadErrorKind::UnknownPlyType {
+                at: Location::Line(4),
+                ..
+            })
         ));
         assert!(matches!(
             parse(b"ply\nformat binary_middle_endian 1.0\nend_header\n"),
-            Err(ReadErrorKind::UnsupportedPly { at: Location::Line(2), .. })
+            Err(ReadErrorKind::UnsupportedPly {
+                at: Location::Line(2),
+                ..
+            })
         ));
         assert!(matches!(
             parse(b"ply\nformat ascii 1.0\nelement vertex 1\n"),

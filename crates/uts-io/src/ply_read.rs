@@ -169,7 +169,10 @@ impl Source for Ascii<'_> {
 
     fn scalar(&mut self, t: Scalar, what: &dyn Fn() -> String) -> Result<f64, ReadErrorKind> {
         let tok = self.token(what)?;
-        let parsed = if t.is_float() {
+        // `float` parses straight to f32 (no double rounding through f64).
+        let parsed = if t == Scalar::F32 {
+            tok.parse::<f32>().ok().map(f64::from)
+        } else if t.is_float() {
             tok.parse::<f64>().ok()
         } else {
             tok.parse::<i64>().ok().map(|v| v as f64)
@@ -373,7 +376,9 @@ fn read_body(h: &Header, mut src: impl Source) -> Result<Mesh, ReadErrorKind> {
                 if v[3..].iter().any(|c| !(*c as f32).is_finite()) {
                     return Err(ReadErrorKind::Syntax {
                         at,
-                        message: format!("vertex {i} has a non-finite normal or texture coordinate"),
+                        message: format!(
+                            "vertex {i} has a non-finite normal or texture coordinate"
+                        ),
                     });
                 }
                 positions.push(Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32));
@@ -527,7 +532,10 @@ mod tests {
         let header_len = full.len() - (3 * 13 + 13 + 9);
         for cut in header_len..full.len() {
             match read(&full[..cut]) {
-                Err(ReadErrorKind::Truncated { at: Location::Byte(b), .. }) => {
+                Err(ReadErrorKind::Truncated {
+                    at: Location::Byte(b),
+                    ..
+                }) => {
                     assert!(b as usize <= cut)
                 }
                 Err(ReadErrorKind::CountExceedsFile { .. }) => {}
@@ -556,7 +564,11 @@ mod tests {
                   property float y\nproperty float z\nend_header\n0123456789";
         assert!(matches!(
             read(b),
-            Err(ReadErrorKind::CountExceedsFile { at: Location::Line(3), count: 1_000_000_000_000, .. })
+            Err(ReadErrorKind::CountExceedsFile {
+                at: Location::Line(3),
+                count: 1_000_000_000_000,
+                ..
+            })
         ));
     }
 
@@ -565,10 +577,39 @@ mod tests {
         let head = "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
                     element face 1\nproperty list uchar int vertex_indices\nend_header\n";
         let e = read(format!("{head}0 0 0\n1 zz 0\n0 1 0\n3 0 1 2\n").as_bytes()).unwrap_err();
-        assert!(matches!(e, ReadErrorKind::NotANumber { at: Location::Line(11), .. }), "{e:?}");
+        assert!(
+            matches!(
+                e,
+                ReadErrorKind::NotANumber {
+                    at: Location::Line(11),
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
         let e = read(format!("{head}0 0 0\n1 0 0\n0 inf 0\n3 0 1 2\n").as_bytes()).unwrap_err();
-        assert!(matches!(e, ReadErrorKind::NonFinite { at: Location::Line(12), vertex: 2, .. }), "{e:?}");
+        assert!(
+            matches!(
+                e,
+                ReadErrorKind::NonFinite {
+                    at: Location::Line(12),
+                    vertex: 2,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
         let e = read(format!("{head}0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n").as_bytes()).unwrap_err();
-        assert!(matches!(e, ReadErrorKind::IndexOutOfRange { at: Location::Line(13), index: 3, .. }), "{e:?}");
+        assert!(
+            matches!(
+                e,
+                ReadErrorKind::IndexOutOfRange {
+                    at: Location::Line(13),
+                    index: 3,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
     }
 }

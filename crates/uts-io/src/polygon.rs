@@ -172,7 +172,12 @@ fn cdt(q: &[DVec2]) -> Option<Vec<[usize; 3]>> {
     let mut tris = Vec::with_capacity(q.len() - 2);
     for f in t.inner_faces() {
         let vs = f.vertices();
-        let k = vs.map(|v| corner_of.get(v.fix().index()).copied().unwrap_or(usize::MAX));
+        let k = vs.map(|v| {
+            corner_of
+                .get(v.fix().index())
+                .copied()
+                .unwrap_or(usize::MAX)
+        });
         if k.contains(&usize::MAX) {
             return None;
         }

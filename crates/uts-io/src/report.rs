@@ -118,7 +118,11 @@ pub fn mesh_report(mesh: &Mesh) -> MeshReport {
     let n_edges = edges.edges.len();
     let edge_length = EdgeLengths {
         min_m: if n_edges == 0 { 0.0 } else { min },
-        mean_m: if n_edges == 0 { 0.0 } else { sum / n_edges as f64 },
+        mean_m: if n_edges == 0 {
+            0.0
+        } else {
+            sum / n_edges as f64
+        },
         max_m: max,
     };
     let mut zero_area = 0;
@@ -137,8 +141,9 @@ pub fn mesh_report(mesh: &Mesh) -> MeshReport {
         }
     }
     let b: Aabb = mesh.bounds();
-    let genus = (topology.closed && topology.components == 1 && topology.inconsistent_winding_edges == 0)
-        .then(|| (2 - topology.euler_characteristic) / 2);
+    let genus =
+        (topology.closed && topology.components == 1 && topology.inconsistent_winding_edges == 0)
+            .then(|| (2 - topology.euler_characteristic) / 2);
     MeshReport {
         vertices: mesh.positions.len(),
         triangles: mesh.triangles.len(),

@@ -47,7 +47,10 @@ pub(crate) fn read(bytes: &[u8]) -> Result<Mesh, ReadErrorKind> {
 
 fn looks_ascii(bytes: &[u8]) -> bool {
     let head = &bytes[..bytes.len().min(1024)];
-    let start = head.iter().position(|b| !b.is_ascii_whitespace()).unwrap_or(head.len());
+    let start = head
+        .iter()
+        .position(|b| !b.is_ascii_whitespace())
+        .unwrap_or(head.len());
     let textual = head
         .iter()
         .all(|&b| b.is_ascii_graphic() || b.is_ascii_whitespace());
@@ -234,18 +237,26 @@ mod tests {
 
     #[test]
     fn ascii_reads_and_reports_lines() {
-        let ok = "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n\
+        let ok =
+            "solid s\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 1 0\n\
                   endloop\nendfacet\nendsolid s\n";
         assert_eq!(read(ok.as_bytes()).unwrap().triangles.len(), 1);
         let bad = ok.replace("vertex 1 0 0", "vertex 1 NaN 0");
         assert!(matches!(
             read(bad.as_bytes()),
-            Err(ReadErrorKind::NonFinite { at: Location::Line(5), vertex: 1, .. })
+            Err(ReadErrorKind::NonFinite {
+                at: Location::Line(5),
+                vertex: 1,
+                ..
+            })
         ));
         let bad = ok.replace("vertex 1 0 0", "vertex 1 abc 0");
         assert!(matches!(
             read(bad.as_bytes()),
-            Err(ReadErrorKind::NotANumber { at: Location::Line(5), .. })
+            Err(ReadErrorKind::NotANumber {
+                at: Location::Line(5),
+                ..
+            })
         ));
         assert!(matches!(
             read(b"solid empty\nendsolid empty\n"),

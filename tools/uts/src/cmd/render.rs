@@ -100,7 +100,7 @@ pub struct Args {
     #[arg(long, value_name = "METRES")]
     pub near: Option<f64>,
     /// Samples per pixel: 1, 4 or 16.
-    #[arg(long, default_value_t = 1, value_parser = clap::builder::PossibleValuesParser::new(["1", "4", "16"]).map(|s| s.parse::<u32>().unwrap_or(1)))]
+    #[arg(long, default_value_t = 1, value_parser = parse_supersample)]
     pub supersample: u32,
     /// Method.
     #[arg(long, value_enum, default_value = "paper")]
@@ -123,6 +123,15 @@ pub struct Args {
     /// Print the report as one JSON object.
     #[arg(long)]
     pub json: bool,
+}
+
+fn parse_supersample(s: &str) -> Result<u32, String> {
+    match s.trim() {
+        "1" => Ok(1),
+        "4" => Ok(4),
+        "16" => Ok(16),
+        _ => Err(format!("expected 1, 4 or 16 samples per pixel, got `{s}`")),
+    }
 }
 
 fn parse_vec3(s: &str) -> Result<DVec3, String> {
