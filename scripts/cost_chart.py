@@ -48,6 +48,7 @@ def main():
     ax.set_xlabel("supersampling degree S (4^S samples per pixel)")
     ax.set_ylabel("K_op = N_proposed / N_SaarCOR  (22)")
     ax.set_title("Fig. 2 scenes, model (21a)/(21b)")
+    ax.set_xticks(range(a.max_levels + 1))
     ax.legend(fontsize=8)
     ax.grid(True, which="both", alpha=0.3)
 

@@ -19,8 +19,10 @@ decoder, against MESH snapped to that lattice (the quantized input):
   triangle lost, moved, added or flipped;
 - shared vertices decode bit-identically: every corner that falls on one
   lattice point has the same float32 bits, and after exact welding the
-  decoded mesh has MESH's topology (watertight when MESH was: boundary and
-  non-manifold edges, components, Euler characteristic);
+  decoded mesh has the topology of MESH snapped to the lattice (boundary and
+  non-manifold edges, components, Euler characteristic), and is watertight
+  when MESH was (unless snapping itself merged vertices closer than dl,
+  which is reported);
 - bits per triangle = file size * 8 / triangles, and the figure uts reports
   (``--pack-json``, the object of ``uts pack --json``, and ``uts info``) agrees
   to 1e-6 relative (or to the rounding of the printed value).
@@ -156,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     used_dec = np.unique(fdec_raw)
     vd = vdec_raw[used_dec]
     vin_used = vin_raw[np.unique(fin_raw)]
-    dist, idx = cKDTree(vin_used).query(vd)
+    # Chebyshev (per-axis) nearest source vertex: the bound is per axis.
+    dist, idx = cKDTree(vin_used).query(vd, p=np.inf)
     src = vin_used[idx]
     err = np.abs(vd - src)
     f32_tol = 4 * F32_EPS * float(max(np.abs(vd).max(), np.abs(vin_used).max()))
@@ -194,11 +197,21 @@ def main(argv: list[str] | None = None) -> int:
     vq, fq = uc.weld(uc.as_f32(origin + q_in * dl), fin_raw)
     t_in, t_q, t_dec = uc.topology(len(vi), fi), uc.topology(len(vq), fq), uc.topology(len(vw), fw)
     rep.figures["topology"] = {"input": t_in.as_dict(), "quantized_input": t_q.as_dict(), "decoded": t_dec.as_dict()}
-    if t_in.closed:
+    # Snapping can merge vertices closer than dl (a triangle with a repeated
+    # lattice point), which opens the surface before any encoding: the
+    # watertight promise is for the quantized input.
+    qt = q_in[fin_raw]
+    collapsed = int(((qt[:, 0] == qt[:, 1]).all(1) | (qt[:, 1] == qt[:, 2]).all(1) | (qt[:, 0] == qt[:, 2]).all(1)).sum())
+    rep.figures["triangles_collapsed_by_snapping"] = collapsed
+    if t_in.closed and t_q.closed:
         import trimesh
 
         wt = bool(trimesh.Trimesh(vw, fw, process=False).is_watertight)
-        rep.check("decoded_watertight", wt and t_dec.closed, wt, True, "input was watertight; trimesh is_watertight")
+        rep.check("decoded_watertight", wt and t_dec.closed, wt, True,
+                  "input and quantized input watertight; trimesh is_watertight")
+    elif t_in.closed:
+        rep.figures["watertight_note"] = (f"input watertight, but snapping to dl collapses {collapsed} triangles: "
+                                          "compared with the quantized input's topology instead")
     for key in ("boundary_edges", "non_manifold_edges", "components", "euler"):
         rep.equal(f"decoded_{key}_equal_quantized_input", getattr(t_dec, key), getattr(t_q, key))
 

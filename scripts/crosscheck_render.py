@@ -27,10 +27,16 @@ up in mesh coordinates; ``forward = normalize(look_at - eye)``,
 length ``(H/2) / tan(fov/2)`` pixels, ``--fov`` the vertical field of view in
 degrees.
 
-Default limits (flags change them): ``exact`` must have no interior holes or
-spills, holes + spills <= 2 % of covered pixels (silhouette pixels whose
+The coverage of the shaded frame (background colour (0, 64, 128), red 0 on
+no surface pixel) must equal that of the depth image. With
+``--against-reference`` (on unless ``--no-uts-accuracy``) uts reports its own
+holes, spills and depth error against its own ray caster; they must agree
+with ours against Embree (see ``compare_uts_accuracy``).
+
+Default limits (flags change them): ``exact`` (and ``reference``) must have no
+interior holes or spills; ``exact`` also holes + spills <= 2 % of covered pixels (silhouette pixels whose
 centre lies within float rounding of an edge) and median relative depth
-error <= 1e-4 plus the depth image's quantization; ``paper`` is reported,
+error <= 1e-5 plus the depth image's quantization; ``paper`` is reported,
 and checked only where its ``--paper-*`` limits are given.
 
 Exit code 0 when every check passes, 1 when one fails, 2 on unusable input.
@@ -147,6 +153,29 @@ def compare(t: np.ndarray, ref: np.ndarray, pixel_angle_rad: float) -> dict:
     }
 
 
+def compare_uts_accuracy(rep: uc.Report, method: str, acc: dict, fig: dict) -> None:
+    """Checks the accuracy uts reports against its own reference
+    (``--against-reference``) with ours against Embree.
+
+    uts's reference and Embree may disagree on pixels whose centre lies
+    within float rounding of a silhouette edge, so counts agree to
+    ``max(2, 0.05 % of covered pixels)``, the median relative depth error to
+    10 % of itself plus 1e-5.
+    """
+    slack = max(2, int(0.0005 * fig["covered_reference_px"]))
+    for ours, theirs in (("covered_reference_px", "reference_covered"), ("holes_px", "holes"),
+                         ("spills_px", "spills"), ("interior_holes_px", "interior_holes")):
+        if theirs in acc:
+            rep.check(f"{method}_uts_reported_{theirs}_agrees", abs(acc[theirs] - fig[ours]) <= slack,
+                      acc[theirs], fig[ours], f"+-{slack} px (silhouette rounding)")
+    if "depth_rel_median" in acc:
+        lim = 0.1 * fig["depth_rel_median"] + 1e-5
+        rep.check(f"{method}_uts_reported_depth_rel_median_agrees",
+                  abs(acc["depth_rel_median"] - fig["depth_rel_median"]) <= lim, acc["depth_rel_median"],
+                  fig["depth_rel_median"], f"+-{lim:.3g}")
+    fig["uts_reported_accuracy"] = acc
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter,
@@ -160,15 +189,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--width", type=int, default=320, help="image width, pixels (default 320)")
     ap.add_argument("--height", type=int, default=240, help="image height, pixels (default 240)")
     ap.add_argument("--fov", type=float, default=40.0, help="vertical field of view, degrees (default 40)")
+    ap.add_argument("--culling", choices=("back", "none"), default="back",
+                    help="uts render face culling (default back; Embree keeps the nearest hit of either side, "
+                         "the same for closed meshes seen from outside; use none for open meshes)")
     ap.add_argument("--methods", default="exact,paper", help="uts render methods to compare (default exact,paper)")
     ap.add_argument("--exact-max-edge-share", type=float, default=0.02,
                     help="exact: most holes + spills as a share of covered pixels (default 0.02)")
-    ap.add_argument("--exact-max-depth-rel", type=float, default=1e-4,
-                    help="exact: most median relative depth error beyond the image quantization (default 1e-4)")
+    ap.add_argument("--exact-max-depth-rel", type=float, default=1e-5,
+                    help="exact: most median relative depth error beyond the image quantization (default 1e-5)")
     ap.add_argument("--paper-max-holes-share", type=float, help="paper: most holes share (default: report only)")
     ap.add_argument("--paper-max-spills-share", type=float, help="paper: most spills share (default: report only)")
     ap.add_argument("--paper-max-depth-px", type=float,
                     help="paper: most median depth error in pixel footprints (default: report only)")
+    ap.add_argument("--no-uts-accuracy", action="store_true",
+                    help="do not ask uts for its own accuracy figures (--against-reference) to compare")
     ap.add_argument("--keep", help="folder to keep the renders and decoded mesh in")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args(argv)
@@ -177,9 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="crosscheck_render_"))
     work.mkdir(parents=True, exist_ok=True)
     rep = uc.Report(SCRIPT)
-    cam = ["--eye", ",".join(map(repr, a.eye)), "--look-at", ",".join(map(repr, a.look_at)),
-           "--up", ",".join(map(repr, a.up)), "--width", str(a.width), "--height", str(a.height),
-           "--fov", repr(a.fov)]
+    vec = (lambda x: ",".join(repr(float(c)) for c in x))
+    cam = ["--eye", vec(a.eye), "--look-at", vec(a.look_at), "--up", vec(a.up), "--width", str(a.width),
+           "--height", str(a.height), "--fov", repr(float(a.fov)), "--culling", a.culling]
     try:
         if a.mesh:
             mesh_path = Path(a.mesh)
@@ -203,7 +237,8 @@ def main(argv: list[str] | None = None) -> int:
               "the camera must see the mesh")
     for m in methods:
         png, depth = work / f"{m}.png", work / f"{m}-depth.png"
-        run = uc.run_uts(["render", a.packed, "-o", str(png), "--method", m, "--depth", str(depth), *cam])
+        extra = [] if a.no_uts_accuracy else ["--against-reference"]
+        run = uc.run_uts(["render", a.packed, "-o", str(png), "--method", m, "--depth", str(depth), *cam, *extra])
         rep.equal(f"{m}_uts_render_exit_code", run.returncode, 0)
         if run.returncode != 0:
             rep.figures[f"{m}_stderr"] = run.stderr.strip()[:500]
@@ -218,11 +253,20 @@ def main(argv: list[str] | None = None) -> int:
             continue
         fig = compare(t, ref, pixel_angle)
         fig["depth_image_step_rel"] = step_rel
-        fig["uts_json"] = run.json
         rep.figures[m] = fig
+        try:
+            rgb = uc.read_png(png)
+            colour_cov = rgb[..., 0] != 0  # background (0, 64, 128): no shaded pixel has red 0
+            rep.equal(f"{m}_colour_and_depth_coverage_agree", int((colour_cov != np.isfinite(t)).sum()), 0)
+        except uc.InputError as exc:
+            rep.check(f"{m}_frame_png_readable", False, str(exc))
+        acc = uc.deep_find(run.json, "accuracy")
+        if isinstance(acc, dict):
+            compare_uts_accuracy(rep, m, acc, fig)
+        if m in ("exact", "reference"):
+            rep.equal(f"{m}_interior_holes", fig["interior_holes_px"], 0)
+            rep.equal(f"{m}_interior_spills", fig["interior_spills_px"], 0)
         if m == "exact":
-            rep.equal("exact_interior_holes", fig["interior_holes_px"], 0)
-            rep.equal("exact_interior_spills", fig["interior_spills_px"], 0)
             share = fig["holes_share"] + fig["spills_share"]
             rep.check("exact_edge_disagreement_share", share <= a.exact_max_edge_share, share,
                       a.exact_max_edge_share, "holes + spills over covered pixels")

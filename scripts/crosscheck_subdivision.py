@@ -14,7 +14,8 @@ them, then welded by position the same way, exact by default, see
   output and float64 arithmetic here);
 - watertight (every edge in exactly two triangles) and winding-consistent
   (no directed edge twice) when the input was;
-- Euler characteristic V - E + F and number of edge-connected components
+- Euler characteristic V - E + F (duplicated triangles counted once: their
+  refinements share edges) and number of edge-connected components
   unchanged; no non-manifold edge when the input had none;
 - open inputs: the number of boundary loops unchanged, every input boundary
   vertex is an output boundary vertex, and the output boundary vertices that
@@ -38,8 +39,9 @@ MeshLab (pymeshlab, on the same welded arrays):
 
 With ``--uts-json`` (the object printed by ``uts subdivide --json``): the
 figures uts reported must agree with the ones measured here: triangle counts
-exactly, Lmax to 1e-9 relative, the longest edge to 1e-5 relative, boundary
-and non-manifold edge counts exactly.
+exactly, Lmax to 1e-9 relative, the longest edge to 1e-5 relative, the output
+area and the ideal count (19) ``N = S / (sqrt(3)/4 Lmax**2)`` to 1e-6
+relative, boundary and non-manifold edge counts exactly.
 
 Exit code 0 when every check passes, 1 when one fails, 2 on unreadable input.
 """
@@ -67,6 +69,9 @@ F32_EPS = 2.0**-24
 MIN_AREA_LMAX2 = 1e-12
 #: Agreement of uts's reported longest edge with ours (relative).
 UTS_EDGE_REL_TOL = 1e-5
+#: Agreement of uts's reported area and ideal count (19) with ours (relative;
+#: float32 positions, float64 sums on both sides).
+UTS_AREA_REL_TOL = 1e-6
 #: Agreement of uts's reported Lmax with ours (relative).
 UTS_LMAX_REL_TOL = 1e-9
 
@@ -246,7 +251,14 @@ def main(argv: list[str] | None = None) -> int:
     if tin.winding_consistent:
         rep.check("winding_consistent_kept", tout.winding_consistent and bool(tm_out.is_winding_consistent),
                   tout.winding_consistent, True, "no directed edge twice; trimesh is_winding_consistent")
-    rep.equal("euler_characteristic_unchanged", tout.euler, tin.euler)
+    # Euler characteristic of the simplicial complex: duplicated triangles
+    # (suzanne has one) share the edges their refinement creates, so they
+    # are counted once on both sides.
+    fin_d, fout_d = uc.dedupe_triangles(fin), uc.dedupe_triangles(fout)
+    rep.figures["duplicate_triangles"] = {"input": len(fin) - len(fin_d), "output": len(fout) - len(fout_d)}
+    ein = tin.euler if len(fin_d) == len(fin) else uc.topology(len(vin), fin_d).euler
+    eout = tout.euler if len(fout_d) == len(fout) else uc.topology(len(vout), fout_d).euler
+    rep.check("euler_characteristic_unchanged", ein == eout, eout, ein, "exact; duplicated triangles counted once")
     rep.equal("components_unchanged", tout.components, tin.components)
     if tin.non_manifold_edges == 0:
         rep.equal("no_non_manifold_edges", tout.non_manifold_edges, 0)
@@ -304,22 +316,25 @@ def main(argv: list[str] | None = None) -> int:
                         max(hd["a_to_b"]["mean_m"], hd["b_to_a"]["mean_m"]) / lmax}}
         for scheme in ("midpoint", "loop", "butterfly"):
             r = meshlab_refine(vin, fin, lmax, scheme, a.meshlab_max_iter, a.meshlab_max_tris)
-            h = hausdorff_two_sided(vin, fin, r["v"], r["f"], a.comparison_samples)
-            rows[f"meshlab_{scheme}"] = {
-                "triangles": len(r["f"]), "rounds": r["rounds"], "stopped": r["stopped"],
-                "longest_edge_lmax": r["longest_edge_m"] / lmax, "seconds": r["seconds"],
-                "hausdorff_max_lmax": h["max_m"] / lmax,
-                "hausdorff_mean_lmax": max(h["a_to_b"]["mean_m"], h["b_to_a"]["mean_m"]) / lmax}
+            row = {"triangles": len(r["f"]), "rounds": r["rounds"], "stopped": r["stopped"],
+                   "bound_reached": r["longest_edge_m"] <= lmax, "longest_edge_lmax": r["longest_edge_m"] / lmax,
+                   "seconds": r["seconds"], "hausdorff_max_lmax": None, "hausdorff_mean_lmax": None}
+            if r["rounds"] > 0 or row["bound_reached"]:
+                h = hausdorff_two_sided(vin, fin, r["v"], r["f"], a.comparison_samples)
+                row["hausdorff_max_lmax"] = h["max_m"] / lmax
+                row["hausdorff_mean_lmax"] = max(h["a_to_b"]["mean_m"], h["b_to_a"]["mean_m"]) / lmax
+            rows[f"meshlab_{scheme}"] = row
         rep.figures["comparison"] = rows
 
     # ---- agreement with uts's own report
     if uts is not None:
-        compare_with_uts(rep, uts, lmax, longest, tin, tout, len(fin_raw), len(fout_raw))
+        compare_with_uts(rep, uts, lmax, longest, tin, tout, len(fin_raw), len(fout_raw), len(vout_raw), vout, fout)
     return rep.emit(a.json)
 
 
-def compare_with_uts(rep: uc.Report, uts: dict, lmax: float, longest: float,
-                     tin: uc.Topology, tout: uc.Topology, raw_in_tris: int, raw_out_tris: int) -> None:
+def compare_with_uts(rep: uc.Report, uts: dict, lmax: float, longest: float, tin: uc.Topology,
+                     tout: uc.Topology, raw_in_tris: int, raw_out_tris: int, raw_out_verts: int,
+                     vout: np.ndarray, fout: np.ndarray) -> None:
     """Checks uts subdivide's JSON figures against the measured ones."""
     f = uc.find_key
     reported = {}
@@ -341,10 +356,30 @@ def compare_with_uts(rep: uc.Report, uts: dict, lmax: float, longest: float,
         reported["longest_edge_m"] = val
         rep.check("uts_longest_edge_agrees", abs(val - longest) <= UTS_EDGE_REL_TOL * longest, val, longest,
                   f"relative {UTS_EDGE_REL_TOL:g} (float32 output)")
+    val = f(uts, "output_vertices", "output.vertices")
+    if val is not None:
+        reported["output_vertices"] = val
+        rep.check("uts_output_vertices_agree", val in (tout.vertices, raw_out_verts), val, tout.vertices,
+                  "exact (welded or as written)")
+    area = float(0.5 * np.linalg.norm(np.cross(vout[fout[:, 1]] - vout[fout[:, 0]],
+                                               vout[fout[:, 2]] - vout[fout[:, 0]]), axis=1).sum())
+    val = f(uts, "output.area_m2", "output_area_m2")
+    if val is not None:
+        reported["output_area_m2"] = val
+        rep.check("uts_output_area_agrees", abs(val - area) <= UTS_AREA_REL_TOL * area, val, area,
+                  f"relative {UTS_AREA_REL_TOL:g}")
+    ideal = area / (np.sqrt(3.0) / 4.0 * lmax * lmax)
+    val = f(uts, "output.ideal_triangles", "ideal_triangles")
+    if val is not None:
+        reported["ideal_triangles"] = val
+        rep.check("uts_ideal_count_19_agrees", abs(val - ideal) <= UTS_AREA_REL_TOL * ideal, val, ideal,
+                  f"(19) N = S / (sqrt(3)/4 Lmax^2) from our area; relative {UTS_AREA_REL_TOL:g}")
+    rep.figures["ratio_to_ideal_19"] = len(fout) / ideal
     for side, topo in (("input", tin), ("output", tout)):
         for what, ours in (("boundary_edges", topo.boundary_edges), ("non_manifold_edges", topo.non_manifold_edges)):
             alt = "before" if side == "input" else "after"
-            val = f(uts, f"{side}.{what}", f"{side}_{what}", f"{what}_{alt}", f"{what}.{alt}")
+            val = f(uts, f"{side}_edges.{what}", f"{side}.edges.{what}", f"{side}.{what}", f"{side}_{what}",
+                    f"{what}_{alt}", f"{what}.{alt}")
             if val is not None:
                 reported[f"{side}_{what}"] = val
                 rep.check(f"uts_{side}_{what}_agree", val == ours, val, ours, "exact, after exact welding")

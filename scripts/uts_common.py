@@ -390,6 +390,15 @@ def topology(nv: int, f: np.ndarray) -> Topology:
     )
 
 
+def dedupe_triangles(f: np.ndarray) -> np.ndarray:
+    """Triangles with duplicates (the same three vertices, either
+    orientation) removed, first occurrence kept, order kept."""
+    if len(f) == 0:
+        return f
+    _, first = np.unique(np.sort(f, axis=1), axis=0, return_index=True)
+    return f[np.sort(first)]
+
+
 def unique_edge_lengths(v: np.ndarray, f: np.ndarray) -> np.ndarray:
     """Chord length (metres) of every distinct edge."""
     e = np.sort(np.concatenate([f[:, [0, 1]], f[:, [1, 2]], f[:, [2, 0]]]).astype(np.int64), axis=1)

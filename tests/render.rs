@@ -16,26 +16,50 @@ fn sphere_files(dir: &Path) -> (PathBuf, PathBuf) {
     let ply = dir.join("sphere.ply");
     uts_io::write_mesh(&ply, &mesh).expect("write ply");
     let packed = dir.join("sphere.uts");
-    let o = uts(&["pack", ply.to_str().unwrap(), "-o", packed.to_str().unwrap(), "--lmax", "0.08"]);
+    let o = uts(&[
+        "pack",
+        ply.to_str().unwrap(),
+        "-o",
+        packed.to_str().unwrap(),
+        "--lmax",
+        "0.08",
+    ]);
     assert_eq!(code(&o), 0, "pack failed: {}", stderr(&o));
     (ply, packed)
 }
 
 fn json(o: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(stdout(o).trim()).unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
+    serde_json::from_str(stdout(o).trim())
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
 }
 
 /// Width, height and bit depth from a PNG's IHDR chunk.
 fn png_info(p: &Path) -> (u32, u32, u8) {
     let b = std::fs::read(p).expect("png written");
-    assert_eq!(&b[..8], b"\x89PNG\r\n\x1a\n", "{} is not a PNG", p.display());
+    assert_eq!(
+        &b[..8],
+        b"\x89PNG\r\n\x1a\n",
+        "{} is not a PNG",
+        p.display()
+    );
     let w = u32::from_be_bytes(b[16..20].try_into().unwrap());
     let h = u32::from_be_bytes(b[20..24].try_into().unwrap());
     (w, h, b[24])
 }
 
 const CAM: [&str; 12] = [
-    "--eye", "0.4,0.3,3.2", "--look-at", "0,0,0", "--up", "0,1,0", "--width", "160", "--height", "120", "--fov", "40",
+    "--eye",
+    "0.4,0.3,3.2",
+    "--look-at",
+    "0,0,0",
+    "--up",
+    "0,1,0",
+    "--width",
+    "160",
+    "--height",
+    "120",
+    "--fov",
+    "40",
 ];
 
 #[test]
@@ -78,7 +102,7 @@ fn renders_a_packed_file_with_every_output() {
 fn a_pipe_from_pack_renders_like_the_file() {
     let dir = tempfile::tempdir().unwrap();
     let (ply, packed) = sphere_files(dir.path());
-    let pack = Command::new(uts_bin())
+    let mut pack = Command::new(uts_bin())
         .args(["pack", ply.to_str().unwrap(), "-o", "-", "--lmax", "0.08"])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
@@ -87,15 +111,33 @@ fn a_pipe_from_pack_renders_like_the_file() {
     let a = dir.path().join("pipe.png");
     let mut args = vec!["render", "-", "-o", a.to_str().unwrap(), "--json"];
     args.extend_from_slice(&CAM);
-    let piped = Command::new(uts_bin()).args(&args).stdin(pack.stdout.unwrap()).output().unwrap();
+    let piped = Command::new(uts_bin())
+        .args(&args)
+        .stdin(pack.stdout.take().unwrap())
+        .output()
+        .unwrap();
+    assert!(pack.wait().unwrap().success());
     assert_eq!(code(&piped), 0, "{}", stderr(&piped));
     let b = dir.path().join("file.png");
-    let mut args = vec!["render", packed.to_str().unwrap(), "-o", b.to_str().unwrap(), "--json"];
+    let mut args = vec![
+        "render",
+        packed.to_str().unwrap(),
+        "-o",
+        b.to_str().unwrap(),
+        "--json",
+    ];
     args.extend_from_slice(&CAM);
     let file = uts(&args);
     assert_eq!(code(&file), 0);
-    assert_eq!(json(&piped)["pixels_covered"], json(&file)["pixels_covered"]);
-    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap(), "same frame from a pipe and a file");
+    assert_eq!(
+        json(&piped)["pixels_covered"],
+        json(&file)["pixels_covered"]
+    );
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "same frame from a pipe and a file"
+    );
 }
 
 #[test]
@@ -105,7 +147,15 @@ fn methods_agree_and_exact_has_no_interior_holes() {
     let mut covered = Vec::new();
     for m in ["paper", "exact", "reference"] {
         let out = dir.path().join(format!("{m}.png"));
-        let mut args = vec!["render", packed.to_str().unwrap(), "-o", out.to_str().unwrap(), "--method", m, "--json"];
+        let mut args = vec![
+            "render",
+            packed.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--method",
+            m,
+            "--json",
+        ];
         args.extend_from_slice(&CAM);
         if m != "reference" {
             args.push("--against-reference");
@@ -130,16 +180,33 @@ fn supersampling_and_a_camera_file() {
     let dir = tempfile::tempdir().unwrap();
     let (_, packed) = sphere_files(dir.path());
     let cam = dir.path().join("cam.toml");
-    std::fs::write(&cam, "eye = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 40.0\nwidth = 96\nheight = 64\n").unwrap();
+    std::fs::write(
+        &cam,
+        "eye = [0.0, 0.0, 3.0]\nlook_at = [0.0, 0.0, 0.0]\nfov = 40.0\nwidth = 96\nheight = 64\n",
+    )
+    .unwrap();
     for ss in ["1", "4", "16"] {
         let out = dir.path().join(format!("ss{ss}.png"));
-        let o = uts(&["render", packed.to_str().unwrap(), "-o", out.to_str().unwrap(), "--camera", cam.to_str().unwrap(), "--supersample", ss, "--json"]);
+        let o = uts(&[
+            "render",
+            packed.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--camera",
+            cam.to_str().unwrap(),
+            "--supersample",
+            ss,
+            "--json",
+        ]);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         let j = json(&o);
         assert_eq!(j["supersample"].as_u64().unwrap().to_string(), ss);
         assert_eq!(png_info(&out), (96, 64, 8));
         if ss == "16" {
-            assert!(j["children"].as_u64().unwrap() > 0, "16 samples need subdivision: {j}");
+            assert!(
+                j["children"].as_u64().unwrap() > 0,
+                "16 samples need subdivision: {j}"
+            );
         }
     }
 }
@@ -149,7 +216,13 @@ fn a_mesh_file_renders_directly() {
     let dir = tempfile::tempdir().unwrap();
     let (ply, _) = sphere_files(dir.path());
     let out = dir.path().join("m.png");
-    let o = uts(&["render", ply.to_str().unwrap(), "-o", out.to_str().unwrap(), "--json"]);
+    let o = uts(&[
+        "render",
+        ply.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let j = json(&o);
     assert_eq!(j["source"], "mesh");
@@ -162,7 +235,12 @@ fn bad_input_is_an_error_not_a_panic() {
     let out = dir.path().join("x.png");
     let junk = dir.path().join("junk.uts");
     std::fs::write(&junk, b"UTSF this is not a packed file").unwrap();
-    let o = uts(&["render", junk.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let o = uts(&[
+        "render",
+        junk.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert!(!stderr(&o).contains("internal error"), "{}", stderr(&o));
     // Empty standard input.

@@ -67,6 +67,7 @@ def render_check(src: Path, tmp_path: Path, tag: str) -> dict:
     require_uts("render", "--method", "--depth", "--json")
     v, _ = uc.load_mesh(src)
     eye, look, lmax = view_for(uc.as_f32(v))
+    lmax = float(lmax)
     sub, packed = tmp_path / f"{tag}.ply", tmp_path / f"{tag}.uts"
     run = uc.run_uts(["subdivide", str(src), "-o", str(sub), "--lmax", repr(lmax)], want_json=False, timeout_s=900)
     assert run.returncode == 0, run.stderr

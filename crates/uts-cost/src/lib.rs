@@ -9,7 +9,11 @@
 //! - [`datapath`]: what the special processor computes per triangle (the
 //!   renderer's arithmetic, subdivision with all children at once);
 //!   [`pipeline`]: its 5-stage pipeline clock by clock; [`simulate`]: both
-//!   driven by a triangle stream and checked against the software renderer.
+//!   driven by a triangle stream and checked against the software renderer;
+//!   [`source`]: a packed file as that stream, with the default camera.
+//! - [`measure`]: the renderer's counted operations per block of Table 3
+//!   beside (21a); [`realtime`]: units, clock and bus for 30 frames per
+//!   second on Table 2's scenes from simulated clocks per triangle.
 //!
 //! The printed formulas are garbled; the reconstruction and its reasoning
 //! are in `docs/cost.md`.

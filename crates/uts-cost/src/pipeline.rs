@@ -19,7 +19,7 @@
 //!   than lanes holds stage 2 for `ceil(leaves / lanes)` clocks and stalls
 //!   stage 1 and the input meanwhile (a *subdivision stall*); a triangle with
 //!   no child to test (culled at stage 1, or every child off the grid) still
-//!   spends its clock in stage 2;
+//!   spends one clock in every stage, as an empty batch;
 //! - the input bus delivers `bus_bits_per_clock` bits per clock per unit
 //!   into an input buffer of `input_buffer_bits`; a triangle enters stage 1
 //!   when its whole record has arrived (otherwise a *bus stall*);
@@ -59,10 +59,20 @@ impl Default for Hardware {
 }
 
 impl Hardware {
+    /// Most units, and most lanes per unit, the model accepts.
+    pub const MAX_PARALLEL: u32 = 1 << 16;
+
     /// Checks the configuration.
     pub fn validate(&self) -> Result<(), CostError> {
-        check_at_least("units", self.units as f64, 1.0, "at least 1 unit")?;
-        check_at_least("lanes", self.lanes as f64, 1.0, "at least 1 child lane")?;
+        for (name, v) in [("units", self.units), ("lanes", self.lanes)] {
+            if !(1..=Self::MAX_PARALLEL).contains(&v) {
+                return Err(CostError::Parameter {
+                    name,
+                    value: v as f64,
+                    hint: "between 1 and 65536",
+                });
+            }
+        }
         if let Some(b) = self.bus_bits_per_clock {
             check_at_least("bus-bits-per-clock", b, 1e-9, "a positive finite width")?;
         }
@@ -113,6 +123,8 @@ pub struct PipelineReport {
 #[derive(Clone, Copy)]
 struct InS {
     batches_left: u32,
+    /// No child to test: one empty batch flows through stages 3-5.
+    empty: bool,
 }
 
 /// Simulates one unit on its share of the stream, clock by clock.
@@ -144,20 +156,21 @@ fn unit(
         // Back to front: 4 -> 5 (written this clock), 3 -> 4.
         p = i;
         i = false;
-        // Stage 2 emits one batch to stage 3, or spends its clock on a
-        // triangle with nothing to test.
+        // Stage 2 emits one batch to stage 3 (an empty one for a triangle
+        // with nothing to test).
         if let Some(mut st) = s {
-            if st.batches_left > 0 {
-                i = true;
-                batches += 1;
-                st.batches_left -= 1;
-            }
+            i = true;
+            batches += u64::from(!st.empty);
+            st.batches_left -= 1;
             s = if st.batches_left == 0 { None } else { Some(st) };
         }
         // Stage 1 -> stage 2.
         if let Some(b) = v {
             if s.is_none() {
-                s = Some(InS { batches_left: b });
+                s = Some(InS {
+                    batches_left: b.max(1),
+                    empty: b == 0,
+                });
                 v = None;
             } else {
                 sub_stall += 1;
@@ -289,8 +302,34 @@ mod tests {
         assert!((r.triangles_per_clock - 4000.0 / 1004.0).abs() < 1e-12);
     }
 
+    proptest::proptest! {
+        /// Bounds every schedule obeys: at least one clock per triangle per
+        /// unit and one per batch per unit; exactly `ceil(N / U) + 4` when no
+        /// triangle needs more than one batch and the bus is unlimited.
+        #[test]
+        fn clocks_obey_their_bounds(
+            leaves in proptest::collection::vec(0u32..40, 1..300), lanes in 1u32..20, units in 1u32..5,
+        ) {
+            let items: Vec<_> = leaves.iter().map(|&l| item(l, 16.0)).collect();
+            let hw = Hardware { units, lanes, ..Hardware::default() };
+            let r = simulate(&items, &hw).unwrap();
+            let n = items.len() as u64;
+            let per_unit = n.div_ceil(units as u64);
+            proptest::prop_assert!(r.clocks >= per_unit);
+            let batches: u64 = leaves.iter().map(|&l| l.div_ceil(lanes) as u64).sum();
+            proptest::prop_assert_eq!(r.batches, batches);
+            proptest::prop_assert!(r.clocks * units as u64 >= batches);
+            if leaves.iter().all(|&l| l <= lanes) {
+                proptest::prop_assert_eq!(r.clocks, per_unit + 4);
+                proptest::prop_assert_eq!(r.subdivision_stall_clocks, 0);
+            }
+        }
+    }
+
     #[test]
     fn triangles_with_nothing_to_test_still_take_their_clock() {
+        let one = simulate(&[item(0, 16.0)], &Hardware::default()).unwrap();
+        assert_eq!(one.clocks, 5);
         let r = simulate(&vec![item(0, 16.0); 10], &Hardware::default()).unwrap();
         assert_eq!(r.batches, 0);
         assert!(r.clocks >= 10);

@@ -333,6 +333,25 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+        /// Any view of the sphere: the simulated frame and counters equal the renderer's.
+        #[test]
+        fn frames_agree_from_any_view(
+            az in 0.0f64..std::f64::consts::TAU, el in -1.4f64..1.4, dist in 1.3f64..6.0, ss in 0usize..3, back in proptest::bool::ANY,
+        ) {
+            let ss = [Supersample::X1, Supersample::X4, Supersample::X16][ss];
+            let culling = if back { FaceCulling::Back } else { FaceCulling::None };
+            let (mut s, tris) = setup(ss, culling, 24, 18);
+            s.camera.eye_m = [dist * el.cos() * az.cos(), dist * el.sin(), dist * el.cos() * az.sin()];
+            let blocks = [StreamBlock { triangles: &tris, bounds: None, bits: 0.0 }];
+            let sim = run_datapath(&s, &blocks).unwrap();
+            let (f, c) = run_renderer(&s, &blocks).unwrap();
+            let ag = agreement(&sim.frame, &sim.counters, &f, &c);
+            proptest::prop_assert!(ag.frames_equal && ag.counters_equal, "{:?}", ag);
+        }
+    }
+
     #[test]
     fn a_changed_datapath_would_be_caught() {
         // The check is not vacuous: a frame from another camera differs.

@@ -167,7 +167,7 @@ pub fn pack_mesh<W: Write>(mesh: &Mesh, opts: &PackOptions, w: W) -> Result<(W, 
     let welded = weld_by_position(mesh).mesh;
     let points: Vec<LatticePoint> = welded.positions.iter().map(|&p| lattice.quantize(p)).collect();
     let edges = Edges::build(&welded);
-    let strips = build_strips(&welded, &edges);
+    let strips = build_strips(&welded, &edges, opts.max_block_triangles as usize);
     let mut enc = Encoder::new(w, header.clone(), opts.zstd_level)?;
     for s in &strips {
         enc.write_strip(&s.to_lattice(&points))?;

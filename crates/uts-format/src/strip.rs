@@ -152,18 +152,46 @@ fn across(mesh: &Mesh, edges: &Edges, visited: &[bool], t: usize, u: u32, v: u32
 }
 
 /// Covers every triangle of `mesh` exactly once with generalized strips,
-/// deterministically. `edges` must be `Edges::build(mesh)` of a mesh that
-/// passes `Mesh::validate` (welded, so that neighbours are found).
-pub fn build_strips(mesh: &Mesh, edges: &Edges) -> Vec<IndexStrip> {
+/// deterministically, grouped into blocks of `block_triangles` (strips never
+/// cross a block boundary). Each block is grown breadth-first from one seed
+/// so that it is a compact patch: its vertices are shared by many of its
+/// triangles (the compact profile sends each of them once) and its bounding
+/// box and normal cone are tight. `edges` must be `Edges::build(mesh)` of a
+/// mesh that passes `Mesh::validate` (welded, so that neighbours are found).
+pub fn build_strips(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<IndexStrip> {
     let t_count = mesh.triangles.len();
+    let cap = block_triangles.max(1);
+    // Strips about as long as the block is wide keep the block compact.
+    let max_strip = ((2 * cap) as f64).sqrt().ceil() as usize + 1;
     let mut visited = vec![false; t_count];
     let mut strips: Vec<IndexStrip> = Vec::new();
     let mut scan = 0usize;
-    let mut seed_hint: Option<usize> = None;
+    // Breadth-first candidates inside the current block, and candidates
+    // for the next block's seed (neighbours of earlier blocks).
+    let mut queue: std::collections::VecDeque<u32> = std::collections::VecDeque::new();
+    let mut frontier: Vec<u32> = Vec::new();
+    let mut in_block = 0usize;
     loop {
-        // Seed: an unvisited neighbour of the previous strip, else the next
-        // unvisited triangle in input order.
-        let seed = match seed_hint.take() {
+        if in_block >= cap {
+            in_block = 0;
+            frontier.extend(queue.drain(..));
+        }
+        let mut seed = None;
+        while let Some(t) = queue.pop_front() {
+            if !visited[t as usize] {
+                seed = Some(t as usize);
+                break;
+            }
+        }
+        if seed.is_none() {
+            while let Some(t) = frontier.pop() {
+                if !visited[t as usize] {
+                    seed = Some(t as usize);
+                    break;
+                }
+            }
+        }
+        let seed = match seed {
             Some(s) => s,
             None => {
                 while scan < t_count && visited[scan] {
@@ -198,44 +226,55 @@ pub fn build_strips(mesh: &Mesh, edges: &Edges) -> Vec<IndexStrip> {
             let mut cur = base;
             let mut cur_t = seed;
             let mut last = StripEdge::CA;
-            loop {
+            while in_block + strip.source.len() < cap && strip.source.len() < max_strip {
                 let order = match last {
                     StripEdge::CA => [StripEdge::BC, StripEdge::CA],
                     StripEdge::BC => [StripEdge::CA, StripEdge::BC],
                 };
-                let mut stepped = false;
+                // Candidates in alternation order; one that can go on
+                // (lookahead of one triangle) beats one that ends the strip.
+                let mut pick: Option<(StripEdge, u32, u32, bool)> = None;
                 for e in order {
                     let (u, v) = match e {
                         StripEdge::BC => (cur[1], cur[2]),
                         StripEdge::CA => (cur[2], cur[0]),
                     };
                     if let Some((n, x)) = across(mesh, edges, &visited, cur_t, u, v) {
+                        let nt = next_triangle(&cur, e, x);
                         visited[n as usize] = true;
-                        cur = next_triangle(&cur, e, x);
-                        cur_t = n as usize;
-                        strip.steps.push((e, x));
-                        strip.source.push(n);
-                        last = e;
-                        stepped = true;
-                        break;
+                        let onward = across(mesh, edges, &visited, n as usize, nt[1], nt[2]).is_some()
+                            || across(mesh, edges, &visited, n as usize, nt[2], nt[0]).is_some();
+                        visited[n as usize] = false;
+                        if pick.is_none() || (onward && !pick.is_some_and(|p| p.3)) {
+                            pick = Some((e, n, x, onward));
+                        }
                     }
+                }
+                let stepped = pick.is_some();
+                if let Some((e, n, x, _)) = pick {
+                    visited[n as usize] = true;
+                    cur = next_triangle(&cur, e, x);
+                    cur_t = n as usize;
+                    strip.steps.push((e, x));
+                    strip.source.push(n);
+                    last = e;
                 }
                 if !stepped {
                     break;
                 }
             }
         }
-        // Next seed: beside this strip, searched from its start.
-        'hint: for &t in &strip.source {
+        // Breadth-first: the strip's unvisited neighbours seed later strips.
+        for &t in &strip.source {
             for k in 0..3 {
                 if let Some(n) = edges.neighbour(t as usize, k) {
                     if !visited[n as usize] {
-                        seed_hint = Some(n as usize);
-                        break 'hint;
+                        queue.push_back(n);
                     }
                 }
             }
         }
+        in_block += strip.source.len();
         strips.push(strip);
     }
     strips
@@ -255,7 +294,7 @@ mod tests {
     fn strips_cover_every_triangle_once_with_its_winding() {
         for m in [procedural::icosphere(3), procedural::torus(1.0, 0.3, 20, 9), procedural::grid(7, 5, 1.0)] {
             let e = Edges::build(&m);
-            let strips = build_strips(&m, &e);
+            let strips = build_strips(&m, &e, 50);
             let mut got: Vec<[u32; 3]> = Vec::new();
             for s in &strips {
                 let mut cur = s.base;

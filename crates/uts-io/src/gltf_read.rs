@@ -107,11 +107,62 @@ fn check_glb(bytes: &[u8]) -> Result<(), ReadErrorKind> {
     Ok(())
 }
 
+/// The JSON text of a `.gltf` file or of a (length-checked) GLB's first
+/// chunk.
+fn json_part(bytes: &[u8]) -> &[u8] {
+    if bytes.starts_with(b"glTF") && bytes.len() >= 20 {
+        let len = u32::from_le_bytes([bytes[12], bytes[13], bytes[14], bytes[15]]) as usize;
+        return bytes.get(20..20 + len).unwrap_or(&[]);
+    }
+    bytes
+}
+
+/// Refuses primitives whose attributes, indices or morph targets name an
+/// accessor that does not exist. `gltf-json` 1.4 indexes the accessor list
+/// with the `POSITION` index before checking it (a panic, found by the
+/// mutation test in `tests/io.rs`), so this runs before it. Unparsable JSON
+/// is left to the `gltf` parser, which reports it.
+fn check_primitive_references(json: &[u8]) -> Result<(), ReadErrorKind> {
+    // Lossy: serde_json skips unknown keys without checking their UTF-8,
+    // so gltf-json accepts such text; the structure must be seen here too.
+    let text = String::from_utf8_lossy(json);
+    let Ok(v) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return Ok(());
+    };
+    let accessors = v["accessors"].as_array().map_or(0, Vec::len) as u64;
+    let meshes = v["meshes"].as_array().map(Vec::as_slice).unwrap_or(&[]);
+    for (mi, m) in meshes.iter().enumerate() {
+        let prims = m["primitives"].as_array().map(Vec::as_slice).unwrap_or(&[]);
+        for (pi, p) in prims.iter().enumerate() {
+            let mut refs: Vec<(String, &serde_json::Value)> = Vec::new();
+            let mut maps: Vec<&serde_json::Value> = vec![&p["attributes"]];
+            maps.extend(p["targets"].as_array().into_iter().flatten());
+            for map in maps {
+                if let Some(o) = map.as_object() {
+                    refs.extend(o.iter().map(|(k, x)| (k.clone(), x)));
+                }
+            }
+            refs.push(("indices".into(), &p["indices"]));
+            for (name, r) in refs {
+                if let Some(i) = r.as_u64() {
+                    if i >= accessors {
+                        return Err(err(format!(
+                            "mesh {mi} primitive {pi}: `{name}` refers to accessor {i}, but there are {accessors}"
+                        )));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Reads a glTF or GLB file; `base_dir` resolves external buffer URIs.
 pub(crate) fn read(bytes: &[u8], base_dir: Option<&Path>) -> Result<Mesh, ReadErrorKind> {
     if bytes.starts_with(b"glTF") {
         check_glb(bytes)?;
     }
+    check_primitive_references(json_part(bytes))?;
     let g = gltf::Gltf::from_slice(bytes).map_err(|e| err(format!("glTF parser: {e}")))?;
     let buffers = gltf::import_buffers(&g.document, base_dir, g.blob.clone())
         .map_err(|e| err(format!("glTF buffers: {e}")))?;

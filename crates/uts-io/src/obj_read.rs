@@ -293,6 +293,16 @@ mod tests {
     }
 
     #[test]
+    fn non_convex_face_is_triangulated_inside_the_polygon() {
+        // An L-shaped hexagon: a fan from corner 1 would cover the notch
+        // (area 4 instead of 3).
+        let m =
+            read(b"v 2 1 0\nv 1 1 0\nv 1 2 0\nv 0 2 0\nv 0 0 0\nv 2 0 0\nf 1 2 3 4 5 6\n").unwrap();
+        assert_eq!(m.triangles.len(), 4);
+        assert!((m.area_m2() - 3.0).abs() < 1e-9, "{}", m.area_m2());
+    }
+
+    #[test]
     fn relative_indices_resolve() {
         let m = read(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf -3 -2 -1\n").unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2]]);

@@ -391,6 +391,10 @@ fn read_body(h: &Header, mut src: impl Source) -> Result<Mesh, ReadErrorKind> {
             }
             continue;
         }
+        if e.properties.is_empty() {
+            // Takes no bytes: nothing to read, however large the count.
+            continue;
+        }
         for i in 0..e.count {
             let at = src.location();
             for (k, p) in e.properties.iter().enumerate() {
@@ -556,6 +560,31 @@ mod tests {
         let mut out = Vec::new();
         decode_strips(&[0, 1, 2, 3, u32::MAX, 4, 5, 6, 6, 7], &mut out);
         assert_eq!(out, vec![[0, 1, 2], [2, 1, 3], [4, 5, 6]]);
+    }
+
+    #[test]
+    fn non_convex_polygon_face_is_triangulated_inside() {
+        let m = read(
+            b"ply\nformat ascii 1.0\nelement vertex 6\nproperty float x\nproperty float y\nproperty float z\n\
+              element face 1\nproperty list uchar uint vertex_indices\nend_header\n\
+              2 1 0\n1 1 0\n1 2 0\n0 2 0\n0 0 0\n2 0 0\n6 0 1 2 3 4 5\n",
+        )
+        .unwrap();
+        assert_eq!(m.triangles.len(), 4);
+        assert!((m.area_m2() - 3.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn element_without_properties_is_skipped_at_once() {
+        let b = b"ply\nformat binary_little_endian 1.0\nelement nothing 18446744073709551615\n\
+                  element vertex 3\nproperty float x\nproperty float y\nproperty float z\n\
+                  element face 1\nproperty list uchar uchar vertex_indices\nend_header\n";
+        let mut b = b.to_vec();
+        for c in [0f32, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0] {
+            b.extend(c.to_le_bytes());
+        }
+        b.extend([3, 0, 1, 2]);
+        assert_eq!(read(&b).unwrap().triangles, vec![[0, 1, 2]]);
     }
 
     #[test]

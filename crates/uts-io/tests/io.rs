@@ -291,9 +291,8 @@ fn valid_inputs_read() {
     }
 }
 
+// 256 cases each by default; `PROPTEST_CASES=N` runs more.
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
-
     /// Binary PLY keeps every bit of positions, normals, uvs and indices.
     #[test]
     fn ply_binary_roundtrip_is_exact(
@@ -371,4 +370,26 @@ fn reading_a_missing_file_names_it() {
     let e = read_mesh(Path::new("/nonexistent/dir/m.ply")).unwrap_err();
     assert!(e.to_string().contains("/nonexistent/dir/m.ply"), "{e}");
     assert!(matches!(e.kind, ReadErrorKind::Io(_)));
+}
+
+/// Found by `mutated_valid_files_never_panic`: a GLB whose `accessors` key
+/// is mangled and which has a non-UTF-8 byte in an ignored key made
+/// gltf-json 1.4 index an empty accessor list (a panic). It must be a
+/// typed error.
+#[test]
+fn regression_gltf_json_position_accessor_out_of_range() {
+    let inputs = valid_inputs();
+    let (f, mut b) = inputs[4].clone();
+    let json = String::from_utf8_lossy(&b).to_string();
+    let at = |needle: &str| json.find(needle).unwrap();
+    let (a, t) = (at("\"accessors\""), at("\"type\""));
+    b.remove(a + 1); // "ccessors"
+    b[t] = 0x80; // invalid UTF-8 inside an ignored key
+    b.insert(t + 1, b' '); // keep the chunk length
+    let e = read_mesh_from(&b, f).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("refers to accessor 1, but there are 0"),
+        "{e}"
+    );
 }

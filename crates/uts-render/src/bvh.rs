@@ -110,7 +110,7 @@ impl Bvh {
         for axis in 0..3 {
             let lo = cb.min[axis];
             let ext = cb.max[axis] - lo;
-            if !(ext > 0.0) {
+            if ext.is_nan() || ext <= 0.0 {
                 continue;
             }
             let scale = BINS as f32 / ext;
@@ -165,7 +165,11 @@ impl Bvh {
             }
             None => start + count / 2, // all centres coincide: split the run in half
         };
-        let mid = if mid == start || mid == end { start + count / 2 } else { mid };
+        let mid = if mid == start || mid == end {
+            start + count / 2
+        } else {
+            mid
+        };
         self.nodes[me].count = 0;
         self.split(boxes, centres, start, mid);
         let right = self.split(boxes, centres, mid, end);

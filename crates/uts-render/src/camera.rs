@@ -104,7 +104,14 @@ pub struct RayGrid {
 
 impl Camera {
     /// A camera with the default near plane.
-    pub fn new(eye_m: DVec3, look_at_m: DVec3, up: DVec3, fov_y_deg: f64, width_px: u32, height_px: u32) -> Camera {
+    pub fn new(
+        eye_m: DVec3,
+        look_at_m: DVec3,
+        up: DVec3,
+        fov_y_deg: f64,
+        width_px: u32,
+        height_px: u32,
+    ) -> Camera {
         Camera {
             eye_m: eye_m.to_array(),
             look_at_m: look_at_m.to_array(),
@@ -119,7 +126,11 @@ impl Camera {
     /// Checks the camera and builds the ray grid for `k` samples per pixel
     /// axis (`k` in 1..=8).
     pub fn ray_grid(&self, k: u32) -> Result<RayGrid, CameraError> {
-        for (what, v) in [("eye", self.eye_m), ("look-at", self.look_at_m), ("up", self.up)] {
+        for (what, v) in [
+            ("eye", self.eye_m),
+            ("look-at", self.look_at_m),
+            ("up", self.up),
+        ] {
             if !v.iter().all(|c| c.is_finite()) {
                 return Err(CameraError::NonFinite { what, value: v });
             }
@@ -128,7 +139,11 @@ impl Camera {
             return Err(CameraError::Fov(self.fov_y_deg));
         }
         let k = k.clamp(1, 8);
-        if self.width_px == 0 || self.height_px == 0 || self.width_px > 16384 || self.height_px > 16384 {
+        if self.width_px == 0
+            || self.height_px == 0
+            || self.width_px > 16384
+            || self.height_px > 16384
+        {
             return Err(CameraError::Size {
                 width: self.width_px,
                 height: self.height_px,
@@ -137,13 +152,16 @@ impl Camera {
         let eye = DVec3::from(self.eye_m);
         let view = DVec3::from(self.look_at_m) - eye;
         let dist = view.length();
-        if !(dist > 0.0) {
+        if dist.is_nan() || dist <= 0.0 {
             return Err(CameraError::Degenerate("eye and look-at coincide"));
         }
         let forward = view / dist;
         let right = forward.cross(DVec3::from(self.up));
-        if !(right.length() > 1e-9 * DVec3::from(self.up).length()) || right.length() == 0.0 {
-            return Err(CameraError::Degenerate("up is parallel to the view direction"));
+        let up_len = DVec3::from(self.up).length();
+        if right.length() <= 1e-9 * up_len || right.length() == 0.0 || right.is_nan() {
+            return Err(CameraError::Degenerate(
+                "up is parallel to the view direction",
+            ));
         }
         let right = right.normalize();
         let down = forward.cross(right);

@@ -13,6 +13,7 @@
 //!   seen across the ray, of half a sample); "farther": `t - t_ref` above
 //!   three sample sizes, `3 t_ref / f` (a farther surface showing through the
 //!   nearer one).
+//!
 //! Shares are of the samples the reference covers.
 
 use serde::Serialize;
@@ -70,9 +71,15 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 /// # Panics
 /// If the frames differ in size.
 pub fn compare(method: &Frame, reference: &Frame, grid: &RayGrid) -> Accuracy {
-    assert_eq!((method.width, method.height), (reference.width, reference.height), "frames differ in size");
+    assert_eq!(
+        (method.width, method.height),
+        (reference.width, reference.height),
+        "frames differ in size"
+    );
     let (w, h) = (reference.width as i64, reference.height as i64);
-    let covered = |i: i64, j: i64| i >= 0 && j >= 0 && i < w && j < h && reference.hits[(j * w + i) as usize].is_some();
+    let covered = |i: i64, j: i64| {
+        i >= 0 && j >= 0 && i < w && j < h && reference.hits[(j * w + i) as usize].is_some()
+    };
     let mut a = Accuracy::default();
     let mut depth = Vec::new();
     let mut angle = Vec::new();
@@ -93,7 +100,14 @@ pub fn compare(method: &Frame, reference: &Frame, grid: &RayGrid) -> Accuracy {
                 (Some(m), Some(r)) => {
                     let err = (m.t_m - r.t_m).abs();
                     depth.push(err / r.t_m);
-                    angle.push(m.normal.as_dvec3().dot(r.normal.as_dvec3()).clamp(-1.0, 1.0).acos().to_degrees());
+                    angle.push(
+                        m.normal
+                            .as_dvec3()
+                            .dot(r.normal.as_dvec3())
+                            .clamp(-1.0, 1.0)
+                            .acos()
+                            .to_degrees(),
+                    );
                     if err <= 0.5 * r.t_m / f {
                         within += 1;
                     }

@@ -75,7 +75,12 @@ pub fn cull_block(view: &LatticeView, b: &BlockBounds, cull_back: bool) -> Optio
     if cull_back {
         if let Some(cone) = b.cone {
             if cone.cos_half_angle > 0.0 {
-                let a = DVec3::new(cone.axis[0] as f64, cone.axis[1] as f64, cone.axis[2] as f64).normalize_or_zero();
+                let a = DVec3::new(
+                    cone.axis[0] as f64,
+                    cone.axis[1] as f64,
+                    cone.axis[2] as f64,
+                )
+                .normalize_or_zero();
                 let cos_t = cone.cos_half_angle as f64;
                 let sin_t = (1.0 - cos_t * cos_t).max(0.0).sqrt();
                 let c = (p(b.bbox.min) + p(b.bbox.max)) * 0.5;

@@ -39,11 +39,21 @@ fn project(view: &LatticeView, v: &VertexFx) -> (i64, i64) {
 
 /// Rasterizes one triangle.
 #[inline]
-pub fn draw(view: &LatticeView, fb: &FrameBuffer, t: &LatticeTriangle, culling: FaceCulling, c: &mut Counters) {
+pub fn draw(
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    t: &LatticeTriangle,
+    culling: FaceCulling,
+    c: &mut Counters,
+) {
     let Some(p) = prepare(view, t, culling, c) else {
         return;
     };
-    let mut s = [project(view, &p.v[0]), project(view, &p.v[1]), project(view, &p.v[2])];
+    let mut s = [
+        project(view, &p.v[0]),
+        project(view, &p.v[1]),
+        project(view, &p.v[2]),
+    ];
     if s.iter().any(|&(x, y)| x.abs() >= GUARD || y.abs() >= GUARD) {
         c.guard_culled += 1;
         return;
@@ -95,7 +105,11 @@ pub fn draw(view: &LatticeView, fb: &FrameBuffer, t: &LatticeTriangle, culling: 
     let v1 = DVec3::new(t[0][0] as f64, t[0][1] as f64, t[0][2] as f64);
     let num = n.dot(v1 - view.eye_lsb);
     let g = &view.grid;
-    let (nf, nr, nd) = (n.dot(g.forward) * g.focal_samples, n.dot(g.right), n.dot(g.down));
+    let (nf, nr, nd) = (
+        n.dot(g.forward) * g.focal_samples,
+        n.dot(g.right),
+        n.dot(g.down),
+    );
     let f2 = g.focal_samples * g.focal_samples;
     let half_w = 0.5 * view.width as f64;
     let half_h = 0.5 * view.height as f64;
@@ -109,7 +123,11 @@ pub fn draw(view: &LatticeView, fb: &FrameBuffer, t: &LatticeTriangle, culling: 
                 let den = nf + nr * x + nd * y;
                 let lambda = num / den;
                 let t_lsb = lambda.abs() * (f2 + x * x + y * y).sqrt();
-                let key = if t_lsb.is_finite() { depth_key_f64(t_lsb) } else { (1 << 40) - 1 };
+                let key = if t_lsb.is_finite() {
+                    depth_key_f64(t_lsb)
+                } else {
+                    (1 << 40) - 1
+                };
                 fb.write_min(i as u32, j as u32, pack(key, p.code));
                 c.writes += 1;
                 hit = true;
@@ -128,7 +146,13 @@ pub fn draw(view: &LatticeView, fb: &FrameBuffer, t: &LatticeTriangle, culling: 
 }
 
 /// Rasterizes a slice of triangles on the calling thread.
-pub fn draw_all(view: &LatticeView, fb: &FrameBuffer, tris: &[LatticeTriangle], culling: FaceCulling, c: &mut Counters) {
+pub fn draw_all(
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    tris: &[LatticeTriangle],
+    culling: FaceCulling,
+    c: &mut Counters,
+) {
     for t in tris {
         draw(view, fb, t, culling, c);
     }

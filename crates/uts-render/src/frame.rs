@@ -45,7 +45,12 @@ impl Frame {
                 })
             })
             .collect();
-        Frame { width, height, k, hits }
+        Frame {
+            width,
+            height,
+            k,
+            hits,
+        }
     }
 
     /// Samples with a hit.

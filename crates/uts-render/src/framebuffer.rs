@@ -63,7 +63,10 @@ pub fn pack(key: u64, payload: u32) -> u64 {
 
 /// Splits a non-empty word into `(depth key, payload)`.
 pub fn unpack(word: u64) -> (u64, u32) {
-    (word >> PAYLOAD_BITS, (word & ((1 << PAYLOAD_BITS) - 1)) as u32)
+    (
+        word >> PAYLOAD_BITS,
+        (word & ((1 << PAYLOAD_BITS) - 1)) as u32,
+    )
 }
 
 /// A grid of words, one per ray, shared by all threads.
@@ -108,7 +111,10 @@ impl FrameBuffer {
 
     /// The stored words, row-major.
     pub fn words(&self) -> Vec<u64> {
-        self.words.iter().map(|w| w.load(Ordering::Relaxed)).collect()
+        self.words
+            .iter()
+            .map(|w| w.load(Ordering::Relaxed))
+            .collect()
     }
 
     /// Bytes the buffer holds.

@@ -25,6 +25,8 @@
 //! assert!(out.stats.samples_covered > 0);
 //! ```
 #![deny(missing_docs)]
+// Loops over the three coordinate axes index several arrays at once.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bvh;
 pub mod camera;

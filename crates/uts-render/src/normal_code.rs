@@ -11,8 +11,8 @@ use glam::DVec3;
 const BITS: u32 = 12;
 const MAX: i64 = (1 << BITS) - 1;
 
-/// Octahedral code of a non-zero integer vector `n` (any length whose
-/// components fit in `|n_i| < 2^60`). The zero vector gets the code of +z.
+/// Octahedral code of a non-zero integer vector `n` (components
+/// `|n_i| < 2^40`, as triangle.rs guarantees). The zero vector gets the code of +z.
 #[inline]
 pub fn encode_i64(n: [i64; 3]) -> u32 {
     let l1 = n[0].abs() + n[1].abs() + n[2].abs();
@@ -28,17 +28,18 @@ pub fn encode_i64(n: [i64; 3]) -> u32 {
         )
     };
     // Map [-l1, l1] to [0, MAX] with rounding: (x + l1) * MAX / (2 l1).
-    let q = |x: i64| (((x + l1) as i128 * MAX as i128 + l1 as i128) / (2 * l1 as i128)) as u32;
+    // |n_i| < 2^40 keeps (x + l1) MAX + l1 < 2^55: i64 suffices.
+    let q = |x: i64| (((x + l1) * MAX + l1) / (2 * l1)) as u32;
     (q(u) << BITS) | q(v)
 }
 
 /// Octahedral code of a floating-point vector (for the reference method).
 pub fn encode_f64(n: DVec3) -> u32 {
     let m = n.abs().max_element();
-    if !(m > 0.0) || !m.is_finite() {
+    if m.is_nan() || m <= 0.0 || !m.is_finite() {
         return encode_i64([0, 0, 1]);
     }
-    let s = (1u64 << 50) as f64 / m;
+    let s = (1u64 << 38) as f64 / m;
     encode_i64([(n.x * s) as i64, (n.y * s) as i64, (n.z * s) as i64])
 }
 
@@ -100,7 +101,14 @@ mod tests {
 
     #[test]
     fn axes_decode_exactly_enough() {
-        for n in [[0, 0, 5], [0, 0, -5], [3, 0, 0], [-3, 0, 0], [0, 9, 0], [0, -9, 0]] {
+        for n in [
+            [0, 0, 5],
+            [0, 0, -5],
+            [3, 0, 0],
+            [-3, 0, 0],
+            [0, 9, 0],
+            [0, -9, 0],
+        ] {
             let d = decode(encode_i64(n));
             let e = DVec3::new(n[0] as f64, n[1] as f64, n[2] as f64).normalize();
             assert!(d.dot(e) > 0.99999, "{n:?} -> {d:?}");

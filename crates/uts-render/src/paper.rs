@@ -28,7 +28,7 @@ use uts_format::LatticeTriangle;
 use crate::counters::Counters;
 use crate::framebuffer::FrameBuffer;
 use crate::options::{FaceCulling, Subdivision};
-use crate::sierpinski;
+use crate::sierpinski::{self, Vp};
 use crate::transform::LatticeView;
 use crate::triangle::prepare;
 
@@ -43,7 +43,8 @@ pub fn draw(
     c: &mut Counters,
 ) {
     if let Some(p) = prepare(view, t, culling, c) {
-        sierpinski::stages_2_to_4(view, fb, &p.v, p.code, 0, subdivision.max_depth, c);
+        let v = p.v.map(|x| Vp::new(view, x));
+        sierpinski::stages_2_to_4(view, fb, &v, p.code, 0, subdivision.max_depth, c);
     }
 }
 

@@ -18,7 +18,9 @@ pub enum QuantizeError {
     #[error("lattice step {0} m must be positive and finite")]
     Step(f64),
     /// The mesh spans more lattice steps than an `i32` holds.
-    #[error("mesh spans {steps:.3e} lattice steps of {dl_m} m, more than 2^31 - 1; use a larger step")]
+    #[error(
+        "mesh spans {steps:.3e} lattice steps of {dl_m} m, more than 2^31 - 1; use a larger step"
+    )]
     Range {
         /// Steps along the largest axis.
         steps: f64,
@@ -29,7 +31,10 @@ pub enum QuantizeError {
 
 /// Snaps a mesh to a lattice with step `dl_m` and origin at its bounding
 /// box's smallest corner.
-pub fn quantize_mesh(mesh: &Mesh, dl_m: f64) -> Result<(Lattice, Vec<LatticeTriangle>), QuantizeError> {
+pub fn quantize_mesh(
+    mesh: &Mesh,
+    dl_m: f64,
+) -> Result<(Lattice, Vec<LatticeTriangle>), QuantizeError> {
     mesh.validate()?;
     if !(dl_m > 0.0 && dl_m.is_finite()) {
         return Err(QuantizeError::Step(dl_m));
@@ -40,7 +45,11 @@ pub fn quantize_mesh(mesh: &Mesh, dl_m: f64) -> Result<(Lattice, Vec<LatticeTria
         return Err(QuantizeError::Range { steps, dl_m });
     }
     let lattice = Lattice::new(DVec3::from(b.min), dl_m);
-    let q: Vec<[i32; 3]> = mesh.positions.iter().map(|p| lattice.quantize(*p)).collect();
+    let q: Vec<[i32; 3]> = mesh
+        .positions
+        .iter()
+        .map(|p| lattice.quantize(*p))
+        .collect();
     let tris = mesh
         .triangles
         .iter()
@@ -55,6 +64,8 @@ pub fn dequantize(lattice: &Lattice, tris: &[LatticeTriangle]) -> Mesh {
         .iter()
         .flat_map(|t| t.iter().map(|&q| lattice.dequantize(q).as_vec3()))
         .collect();
-    let triangles = (0..tris.len() as u32).map(|i| [3 * i, 3 * i + 1, 3 * i + 2]).collect();
+    let triangles = (0..tris.len() as u32)
+        .map(|i| [3 * i, 3 * i + 1, 3 * i + 2])
+        .collect();
     Mesh::new(positions, triangles)
 }

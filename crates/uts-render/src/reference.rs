@@ -38,7 +38,14 @@ pub struct RayHit {
 
 /// Möller-Trumbore: the ray parameter of the hit, if any, in `(t_min, t_max)`.
 #[inline(always)]
-pub fn moller_trumbore(o: Vec3, d: Vec3, tri: &[[f32; 3]; 3], cull_back: bool, t_min: f32, t_max: f32) -> Option<f32> {
+pub fn moller_trumbore(
+    o: Vec3,
+    d: Vec3,
+    tri: &[[f32; 3]; 3],
+    cull_back: bool,
+    t_min: f32,
+    t_max: f32,
+) -> Option<f32> {
     let v0 = Vec3::from(tri[0]);
     let e1 = Vec3::from(tri[1]) - v0;
     let e2 = Vec3::from(tri[2]) - v0;
@@ -79,7 +86,11 @@ impl Reference {
                 hi = hi.max(p);
             }
         }
-        let centre_lsb = if tris.is_empty() { DVec3::ZERO } else { ((lo + hi) * 0.5).round() };
+        let centre_lsb = if tris.is_empty() {
+            DVec3::ZERO
+        } else {
+            ((lo + hi) * 0.5).round()
+        };
         let soup: Vec<[[f32; 3]; 3]> = tris
             .par_iter()
             .map(|t| t.map(|p| [0, 1, 2].map(|a| (p[a] as f64 - centre_lsb[a]) as f32)))
@@ -113,7 +124,13 @@ impl Reference {
             return None;
         }
         // Keep zero direction components off the slab test's 0 * inf = NaN.
-        let safe = |c: f32| if c.abs() < 1e-30 { 1e-30f32.copysign(c) } else { c };
+        let safe = |c: f32| {
+            if c.abs() < 1e-30 {
+                1e-30f32.copysign(c)
+            } else {
+                c
+            }
+        };
         let inv = Vec3::new(1.0 / safe(d.x), 1.0 / safe(d.y), 1.0 / safe(d.z));
         let mut best = RayHit {
             t: f32::INFINITY,
@@ -127,7 +144,9 @@ impl Reference {
             if node.count > 0 {
                 let s = node.index as usize;
                 for &ti in &self.bvh.order[s..s + node.count as usize] {
-                    if let Some(t) = moller_trumbore(o, d, &self.tris[ti as usize], cull_back, t_min, best.t) {
+                    if let Some(t) =
+                        moller_trumbore(o, d, &self.tris[ti as usize], cull_back, t_min, best.t)
+                    {
                         best = RayHit { t, tri: ti };
                     }
                 }
@@ -173,21 +192,30 @@ impl Reference {
     /// Traces every ray of the grid (in parallel over rows); returns
     /// frame-buffer words like the streaming methods write. `eye_lsb` is the
     /// eye in lattice units.
-    pub fn trace(&self, grid: &RayGrid, eye_lsb: DVec3, near_lsb: f64, culling: FaceCulling) -> Vec<u64> {
+    pub fn trace(
+        &self,
+        grid: &RayGrid,
+        eye_lsb: DVec3,
+        near_lsb: f64,
+        culling: FaceCulling,
+    ) -> Vec<u64> {
         let o = (eye_lsb - self.centre_lsb).as_vec3();
         let cull = culling == FaceCulling::Back;
         let w = grid.width as usize;
         let mut words = vec![EMPTY; grid.ray_count()];
-        words.par_chunks_mut(w.max(1)).enumerate().for_each(|(j, row)| {
-            for (i, slot) in row.iter_mut().enumerate() {
-                let d = grid.ray_dir(i as u32, j as u32).normalize();
-                let cos = d.dot(grid.forward);
-                let t_min = (near_lsb / cos) as f32;
-                if let Some(h) = self.intersect(o, d.as_vec3(), cull, t_min) {
-                    *slot = pack(depth_key_f64(h.t as f64), self.codes[h.tri as usize]);
+        words
+            .par_chunks_mut(w.max(1))
+            .enumerate()
+            .for_each(|(j, row)| {
+                for (i, slot) in row.iter_mut().enumerate() {
+                    let d = grid.ray_dir(i as u32, j as u32).normalize();
+                    let cos = d.dot(grid.forward);
+                    let t_min = (near_lsb / cos) as f32;
+                    if let Some(h) = self.intersect(o, d.as_vec3(), cull, t_min) {
+                        *slot = pack(depth_key_f64(h.t as f64), self.codes[h.tri as usize]);
+                    }
                 }
-            }
-        });
+            });
         words
     }
 }
@@ -200,11 +228,23 @@ mod tests {
     fn moller_trumbore_hits_inside_and_misses_outside() {
         let tri = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         let d = Vec3::new(0.0, 0.0, -1.0);
-        assert_eq!(moller_trumbore(Vec3::new(0.2, 0.2, 1.0), d, &tri, true, 0.0, 9.0), Some(1.0));
-        assert_eq!(moller_trumbore(Vec3::new(0.8, 0.8, 1.0), d, &tri, true, 0.0, 9.0), None);
+        assert_eq!(
+            moller_trumbore(Vec3::new(0.2, 0.2, 1.0), d, &tri, true, 0.0, 9.0),
+            Some(1.0)
+        );
+        assert_eq!(
+            moller_trumbore(Vec3::new(0.8, 0.8, 1.0), d, &tri, true, 0.0, 9.0),
+            None
+        );
         // Seen from behind: culled, or hit when both sides count.
-        assert_eq!(moller_trumbore(Vec3::new(0.2, 0.2, -1.0), -d, &tri, true, 0.0, 9.0), None);
-        assert_eq!(moller_trumbore(Vec3::new(0.2, 0.2, -1.0), -d, &tri, false, 0.0, 9.0), Some(1.0));
+        assert_eq!(
+            moller_trumbore(Vec3::new(0.2, 0.2, -1.0), -d, &tri, true, 0.0, 9.0),
+            None
+        );
+        assert_eq!(
+            moller_trumbore(Vec3::new(0.2, 0.2, -1.0), -d, &tri, false, 0.0, 9.0),
+            Some(1.0)
+        );
     }
 
     #[test]
@@ -213,18 +253,33 @@ mod tests {
         for i in 0..40i32 {
             for j in 0..40i32 {
                 let z = (i * 7 + j * 13) % 11;
-                tris.push([[i * 10, j * 10, z], [i * 10 + 10, j * 10, z], [i * 10, j * 10 + 10, z + 3]]);
+                tris.push([
+                    [i * 10, j * 10, z],
+                    [i * 10 + 10, j * 10, z],
+                    [i * 10, j * 10 + 10, z + 3],
+                ]);
             }
         }
         let r = Reference::build(&tris);
         for k in 0..200 {
-            let o = Vec3::new((k % 17) as f32 * 23.0 - r.centre_lsb.x as f32, (k % 13) as f32 * 29.0 - r.centre_lsb.y as f32, 100.0);
+            let o = Vec3::new(
+                (k % 17) as f32 * 23.0 - r.centre_lsb.x as f32,
+                (k % 13) as f32 * 29.0 - r.centre_lsb.y as f32,
+                100.0,
+            );
             let d = Vec3::new(0.01 * (k % 5) as f32, -0.02 * (k % 3) as f32, -1.0).normalize();
             let brute = (0..r.tris.len())
-                .filter_map(|t| moller_trumbore(o, d, &r.tris[t], false, 0.0, f32::INFINITY).map(|x| (x, t)))
+                .filter_map(|t| {
+                    moller_trumbore(o, d, &r.tris[t], false, 0.0, f32::INFINITY).map(|x| (x, t))
+                })
                 .min_by(|a, b| a.0.total_cmp(&b.0));
             let fast = r.intersect(o, d, false, 0.0);
-            assert_eq!(brute.map(|b| b.0), fast.map(|f| f.t), "ray {k} o {o} d {d} brute {brute:?} root {:?}", r.bvh.nodes[0]);
+            assert_eq!(
+                brute.map(|b| b.0),
+                fast.map(|f| f.t),
+                "ray {k} o {o} d {d} brute {brute:?} root {:?}",
+                r.bvh.nodes[0]
+            );
         }
     }
 }

@@ -93,8 +93,16 @@ pub struct Rendered {
 impl StreamRenderer {
     /// Sets up a frame. `scene` must hold every vertex that will be drawn
     /// (the packed file's lattice bounds); vertices outside it are rejected.
-    pub fn new(camera: &Camera, lattice: &Lattice, scene: LatticeBox, opts: RenderOptions) -> Result<StreamRenderer, RenderError> {
-        if !(lattice.dl_m > 0.0 && lattice.dl_m.is_finite()) || !lattice.origin_m.iter().all(|c| c.is_finite()) {
+    pub fn new(
+        camera: &Camera,
+        lattice: &Lattice,
+        scene: LatticeBox,
+        opts: RenderOptions,
+    ) -> Result<StreamRenderer, RenderError> {
+        let finite = lattice.dl_m > 0.0
+            && lattice.dl_m.is_finite()
+            && lattice.origin_m.iter().all(|c| c.is_finite());
+        if !finite {
             return Err(RenderError::Lattice(lattice.dl_m));
         }
         let grid = camera.ray_grid(opts.supersample.per_axis())?;
@@ -168,7 +176,9 @@ impl StreamRenderer {
             .map(|chunk| {
                 let mut c = Counters::default();
                 match opts.method {
-                    Method::Paper => paper::draw_all(view, fb, chunk, opts.culling, opts.subdivision, &mut c),
+                    Method::Paper => {
+                        paper::draw_all(view, fb, chunk, opts.culling, opts.subdivision, &mut c)
+                    }
                     Method::Exact => exact::draw_all(view, fb, chunk, opts.culling, &mut c),
                     Method::Reference => unreachable!("the reference keeps its triangles"),
                 }
@@ -184,7 +194,22 @@ impl StreamRenderer {
     }
 
     /// Draws what is left and decodes the frame.
-    pub fn finish(mut self) -> Rendered {
+    pub fn finish(self) -> Rendered {
+        let dl_m = self.lattice.dl_m;
+        let g = self.view.grid;
+        let (words, mut stats) = self.finish_words();
+        let frame = Frame::from_words(g.width, g.height, g.k, &words, dl_m);
+        stats.samples_covered = frame.covered() as u64;
+        Rendered {
+            frame,
+            grid: g,
+            stats,
+        }
+    }
+
+    /// Draws what is left and returns the raw frame-buffer words (row-major,
+    /// see framebuffer.rs) without decoding them; `samples_covered` is counted.
+    pub fn finish_words(mut self) -> (Vec<u64>, RenderStats) {
         let words = if self.opts.method == Method::Reference {
             let t0 = Instant::now();
             let kept: Vec<LatticeTriangle> = self
@@ -199,7 +224,12 @@ impl StreamRenderer {
             self.stats.bvh_build_s = t0.elapsed().as_secs_f64();
             let t1 = Instant::now();
             let near_lsb = self.view.grid.near_m / self.lattice.dl_m;
-            let w = r.trace(&self.view.grid, self.view.eye_lsb, near_lsb, self.opts.culling);
+            let w = r.trace(
+                &self.view.grid,
+                self.view.eye_lsb,
+                near_lsb,
+                self.opts.culling,
+            );
             self.stats.trace_s = t1.elapsed().as_secs_f64();
             self.stats.draw_s = t0.elapsed().as_secs_f64();
             w
@@ -210,14 +240,11 @@ impl StreamRenderer {
             }
             self.fb.words()
         };
-        let g = self.view.grid;
-        let frame = Frame::from_words(g.width, g.height, g.k, &words, self.lattice.dl_m);
-        self.stats.samples_covered = frame.covered() as u64;
-        Rendered {
-            frame,
-            grid: g,
-            stats: self.stats,
-        }
+        self.stats.samples_covered = words
+            .iter()
+            .filter(|&&w| w != crate::framebuffer::EMPTY)
+            .count() as u64;
+        (words, self.stats)
     }
 }
 
@@ -229,7 +256,10 @@ pub fn render_triangles(
     tris: &[LatticeTriangle],
     opts: RenderOptions,
 ) -> Result<Rendered, RenderError> {
-    let scene = LatticeBox::around(tris).unwrap_or(LatticeBox { min: [0; 3], max: [0; 3] });
+    let scene = LatticeBox::around(tris).unwrap_or(LatticeBox {
+        min: [0; 3],
+        max: [0; 3],
+    });
     let mut r = StreamRenderer::new(camera, lattice, scene, opts)?;
     r.render_block(tris, None);
     Ok(r.finish())

@@ -66,7 +66,11 @@ pub fn shade(frame: &Frame, grid: &RayGrid) -> RgbImage {
             }
         }
     }
-    RgbImage { width: w, height: h, rgb }
+    RgbImage {
+        width: w,
+        height: h,
+        rgb,
+    }
 }
 
 /// Normal image: `(n + 1) / 2` per channel of the first covered sample of
@@ -77,7 +81,9 @@ pub fn normal_image(frame: &Frame) -> RgbImage {
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     for py in 0..h {
         for px in 0..w {
-            let hit = (0..k * k).find_map(|s| frame.hits[((py * k + s / k) * frame.width + px * k + s % k) as usize]);
+            let hit = (0..k * k).find_map(|s| {
+                frame.hits[((py * k + s / k) * frame.width + px * k + s % k) as usize]
+            });
             if let Some(hit) = hit {
                 let o = ((py * w + px) * 3) as usize;
                 let n = hit.normal.as_dvec3();
@@ -87,7 +93,11 @@ pub fn normal_image(frame: &Frame) -> RgbImage {
             }
         }
     }
-    RgbImage { width: w, height: h, rgb }
+    RgbImage {
+        width: w,
+        height: h,
+        rgb,
+    }
 }
 
 /// A 16-bit depth image and the distance range it maps.
@@ -114,18 +124,26 @@ pub fn depth_image(frame: &Frame) -> DepthImage {
         .map(|p| {
             let (px, py) = (p % w, p / w);
             (0..k * k)
-                .filter_map(|s| frame.hits[((py * k + s / k) * frame.width + px * k + s % k) as usize])
+                .filter_map(|s| {
+                    frame.hits[((py * k + s / k) * frame.width + px * k + s % k) as usize]
+                })
                 .map(|h| h.t_m)
                 .reduce(f64::min)
         })
         .collect();
     let near = px_t.iter().flatten().copied().fold(f64::INFINITY, f64::min);
-    let far = px_t.iter().flatten().copied().fold(f64::NEG_INFINITY, f64::max);
+    let far = px_t
+        .iter()
+        .flatten()
+        .copied()
+        .fold(f64::NEG_INFINITY, f64::max);
     let span = if far > near { far - near } else { 1.0 };
     let values = px_t
         .iter()
         .map(|t| match t {
-            Some(t) => (1.0 + (t - near) / span * 65534.0).round().clamp(1.0, 65535.0) as u16,
+            Some(t) => (1.0 + (t - near) / span * 65534.0)
+                .round()
+                .clamp(1.0, 65535.0) as u16,
             None => 0,
         })
         .collect();

@@ -16,35 +16,62 @@ use crate::counters::Counters;
 use crate::framebuffer::{depth_key, pack, FrameBuffer};
 use crate::transform::{t2, LatticeView, VertexFx};
 
-#[inline(always)]
-fn mid(a: &VertexFx, b: &VertexFx) -> VertexFx {
-    VertexFx {
-        z: (a.z + b.z) >> 1,
-        y: (a.y + b.y) >> 1,
-        e: (a.e + b.e) >> 1,
-        r: [
-            (a.r[0] + b.r[0]) >> 1,
-            (a.r[1] + b.r[1]) >> 1,
-            (a.r[2] + b.r[2]) >> 1,
-        ],
+/// A (child) vertex with its position pointers.
+#[derive(Clone, Copy, Debug)]
+pub struct Vp {
+    /// Stage-1 values.
+    pub v: VertexFx,
+    /// Position pointers `(N_Z, N_Y)`, (5), (6).
+    pub n: (i64, i64),
+}
+
+impl Vp {
+    /// A vertex and its pointers (two divisions).
+    #[inline(always)]
+    pub fn new(view: &LatticeView, v: VertexFx) -> Vp {
+        Vp {
+            v,
+            n: view.pointers(&v),
+        }
     }
 }
 
-/// Stages 2-4 for one triangle (or child) given its stage-1 values; splits
-/// recursively while it spans two or more cells and `depth < max_depth`.
+/// The midpoint of `ViVj` by (14): averages and shifts, then its pointers.
+#[inline(always)]
+fn mid(view: &LatticeView, a: &Vp, b: &Vp) -> Vp {
+    let (a, b) = (&a.v, &b.v);
+    Vp::new(
+        view,
+        VertexFx {
+            z: (a.z + b.z) >> 1,
+            y: (a.y + b.y) >> 1,
+            e: (a.e + b.e) >> 1,
+            r: [
+                (a.r[0] + b.r[0]) >> 1,
+                (a.r[1] + b.r[1]) >> 1,
+                (a.r[2] + b.r[2]) >> 1,
+            ],
+        },
+    )
+}
+
+/// Stages 2-4 for one triangle (or child) given its vertices with their
+/// pointers; splits recursively while it spans two or more cells and
+/// `depth < max_depth`. Each split computes the pointers of its three new
+/// midpoints only (6 divisions for 4 children).
 #[inline]
 pub fn stages_2_to_4(
     view: &LatticeView,
     fb: &FrameBuffer,
-    v: &[VertexFx; 3],
+    v: &[Vp; 3],
     code: u32,
     depth: u8,
     max_depth: u8,
     c: &mut Counters,
 ) {
-    let (z0, y0) = view.pointers(&v[0]);
-    let (z1, y1) = view.pointers(&v[1]);
-    let (z2, y2) = view.pointers(&v[2]);
+    let (z0, y0) = v[0].n;
+    let (z1, y1) = v[1].n;
+    let (z2, y2) = v[2].n;
     let zmin = z0.min(z1).min(z2);
     let zmax = z0.max(z1).max(z2);
     let ymin = y0.min(y1).min(y2);
@@ -56,9 +83,9 @@ pub fn stages_2_to_4(
     }
     if zmax - zmin >= 2 || ymax - ymin >= 2 {
         if depth < max_depth {
-            let m01 = mid(&v[0], &v[1]);
-            let m12 = mid(&v[1], &v[2]);
-            let m20 = mid(&v[2], &v[0]);
+            let m01 = mid(view, &v[0], &v[1]);
+            let m12 = mid(view, &v[1], &v[2]);
+            let m20 = mid(view, &v[2], &v[0]);
             c.children += 4;
             let d = depth + 1;
             stages_2_to_4(view, fb, &[v[0], m01, m20], code, d, max_depth, c);
@@ -82,18 +109,19 @@ pub fn stages_2_to_4(
         return;
     }
     // Stage 3: the vertex nearest the screen, (9)-(10).
-    let m = if v[0].e <= v[1].e {
-        if v[0].e <= v[2].e {
-            0
+    let (a, b, cc) = (&v[0].v, &v[1].v, &v[2].v);
+    let m = if a.e <= b.e {
+        if a.e <= cc.e {
+            a
         } else {
-            2
+            cc
         }
-    } else if v[1].e <= v[2].e {
-        1
+    } else if b.e <= cc.e {
+        b
     } else {
-        2
+        cc
     };
-    let word = pack(depth_key(t2(&v[m].r)), code);
+    let word = pack(depth_key(t2(&m.r)), code);
     fb.write_min(col as u32, row as u32, word);
     c.writes += 1;
 }

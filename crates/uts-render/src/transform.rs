@@ -91,7 +91,11 @@ impl LatticeBox {
         let mut c = [[0; 3]; 8];
         for (i, cc) in c.iter_mut().enumerate() {
             for a in 0..3 {
-                cc[a] = if i >> a & 1 == 0 { self.min[a] } else { self.max[a] };
+                cc[a] = if i >> a & 1 == 0 {
+                    self.min[a]
+                } else {
+                    self.max[a]
+                };
             }
         }
         c
@@ -141,7 +145,11 @@ pub struct LatticeView {
 impl LatticeView {
     /// Transforms the ray grid into the lattice; `scene` bounds every vertex
     /// that will be drawn (vertices outside it are rejected by the methods).
-    pub fn new(grid: &RayGrid, lattice: &Lattice, scene: LatticeBox) -> Result<LatticeView, RangeError> {
+    pub fn new(
+        grid: &RayGrid,
+        lattice: &Lattice,
+        scene: LatticeBox,
+    ) -> Result<LatticeView, RangeError> {
         let eye_lsb = (grid.eye_m - DVec3::from(lattice.origin_m)) / lattice.dl_m;
         let range_lsb = scene
             .corners()
@@ -151,7 +159,10 @@ impl LatticeView {
             + 2.0;
         let f = grid.focal_samples;
         let span = 2.0 * f + grid.width as f64 + grid.height as f64;
-        let k_bits = (2f64.powi(55) / (range_lsb * span)).log2().floor().min(40.0) as i32;
+        let k_bits = (2f64.powi(55) / (range_lsb * span))
+            .log2()
+            .floor()
+            .min(40.0) as i32;
         let needed_bits = (span * 32.0).log2().ceil() as i32;
         if k_bits < needed_bits || !range_lsb.is_finite() {
             return Err(RangeError {
@@ -169,7 +180,9 @@ impl LatticeView {
         let a_z = coef(grid.right * f);
         let a_y = coef(grid.down * f);
         let a_e = coef(grid.forward);
-        let off = |a: &[i64; 3]| -(a[0] as f64 * frac.x + a[1] as f64 * frac.y + a[2] as f64 * frac.z).round() as i64;
+        let off = |a: &[i64; 3]| {
+            -(a[0] as f64 * frac.x + a[1] as f64 * frac.y + a[2] as f64 * frac.z).round() as i64
+        };
         let fx = (1u64 << DEPTH_FRAC_BITS) as f64;
         Ok(LatticeView {
             k_bits: k_bits as u32,
@@ -183,7 +196,9 @@ impl LatticeView {
             h_frac_fx: [frac.x, frac.y, frac.z].map(|x| (x * fx).round() as i64),
             width: grid.width as i64,
             height: grid.height as i64,
-            e_near: ((grid.near_m / lattice.dl_m) * c).ceil().min(i64::MAX as f64 / 4.0) as i64,
+            e_near: ((grid.near_m / lattice.dl_m) * c)
+                .ceil()
+                .min(i64::MAX as f64 / 4.0) as i64,
             eye_lsb,
             grid: *grid,
             scene,
@@ -221,12 +236,34 @@ impl LatticeView {
     }
 }
 
-/// `ceil(a / b)` for `b > 0` (one hardware division).
+/// `ceil(a / b)` for `b > 0`, exactly, by integer division.
 #[inline(always)]
-pub fn ceil_div(a: i64, b: i64) -> i64 {
+pub fn ceil_div_int(a: i64, b: i64) -> i64 {
     let q = a / b;
     if a % b > 0 {
         q + 1
+    } else {
+        q
+    }
+}
+
+/// `ceil(a / b)` for `b > 0` and `|a| < 2^61`, exactly (the same integer as
+/// [`ceil_div_int`], property-tested): the quotient is estimated with one
+/// `f64` division (pipelined on a CPU, where a 64-bit integer division is
+/// not) and corrected with integer multiplies to the smallest `q` with
+/// `q b >= a`. Estimates beyond `2^40` (vertices far off-screen) take the
+/// integer division.
+#[inline(always)]
+pub fn ceil_div(a: i64, b: i64) -> i64 {
+    let est = (a as f64 / b as f64).ceil();
+    if est.abs() > (1u64 << 40) as f64 {
+        return ceil_div_int(a, b);
+    }
+    let q = est as i64;
+    if q * b < a {
+        q + 1
+    } else if (q - 1) * b >= a {
+        q - 1
     } else {
         q
     }
@@ -249,7 +286,14 @@ mod tests {
     fn pointers_put_cell_borders_on_ray_lines() {
         // Eye at z = 10 looking down -z, 90 deg fov, 4 x 4 px: f = 2 samples,
         // at depth e = 10 one sample is 5 m wide; rays at x = -7.5, -2.5, 2.5, 7.5 m.
-        let cam = Camera::new(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, 90.0, 4, 4);
+        let cam = Camera::new(
+            DVec3::new(0.0, 0.0, 10.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            90.0,
+            4,
+            4,
+        );
         let grid = cam.ray_grid(1).unwrap();
         let lat = Lattice::new(DVec3::ZERO, 0.5);
         let scene = LatticeBox {
@@ -267,6 +311,19 @@ mod tests {
         assert_eq!(n(8.0), 4);
     }
 
+    proptest::proptest! {
+        #[test]
+        fn float_assisted_ceil_div_is_exact(a in -(1i64 << 57)..(1i64 << 57), b in 1i64..(1i64 << 57), small in 1i64..1000) {
+            proptest::prop_assert_eq!(ceil_div(a, b), ceil_div_int(a, b));
+            proptest::prop_assert_eq!(ceil_div(a, small), ceil_div_int(a, small));
+            let near = (b >> 8) * (a % 1000); // an exact multiple, |near| < 2^59
+            let bb = (b >> 8).max(1);
+            proptest::prop_assert_eq!(ceil_div(near, bb), ceil_div_int(near, bb));
+            proptest::prop_assert_eq!(ceil_div(near + 1, bb), ceil_div_int(near + 1, bb));
+            proptest::prop_assert_eq!(ceil_div(near - 1, bb), ceil_div_int(near - 1, bb));
+        }
+    }
+
     #[test]
     fn ceil_div_rounds_up_for_both_signs() {
         assert_eq!(ceil_div(7, 2), 4);
@@ -278,7 +335,14 @@ mod tests {
 
     #[test]
     fn huge_scenes_are_refused_not_overflowed() {
-        let cam = Camera::new(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, 40.0, 1024, 768);
+        let cam = Camera::new(
+            DVec3::new(0.0, 0.0, 10.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            40.0,
+            1024,
+            768,
+        );
         let grid = cam.ray_grid(4).unwrap();
         let lat = Lattice::new(DVec3::ZERO, 1e-6);
         let scene = LatticeBox {

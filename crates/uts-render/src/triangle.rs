@@ -52,7 +52,12 @@ pub fn plane_normal(t: &LatticeTriangle) -> [i64; 3] {
 /// Stage 1 plus the checks; `None` (with the reason counted) when the
 /// triangle is not drawn.
 #[inline]
-pub fn prepare(view: &LatticeView, t: &LatticeTriangle, culling: FaceCulling, c: &mut Counters) -> Option<Prepared> {
+pub fn prepare(
+    view: &LatticeView,
+    t: &LatticeTriangle,
+    culling: FaceCulling,
+    c: &mut Counters,
+) -> Option<Prepared> {
     if !(view.scene.contains(&t[0]) && view.scene.contains(&t[1]) && view.scene.contains(&t[2])) {
         c.out_of_range += 1;
         return None;
@@ -69,7 +74,8 @@ pub fn prepare(view: &LatticeView, t: &LatticeTriangle, culling: FaceCulling, c:
     }
     if culling == FaceCulling::Back {
         let r = &v[0].r;
-        let s = n[0] as i128 * r[0] as i128 + n[1] as i128 * r[1] as i128 + n[2] as i128 * r[2] as i128;
+        let s =
+            n[0] as i128 * r[0] as i128 + n[1] as i128 * r[1] as i128 + n[2] as i128 * r[2] as i128;
         if s >= 0 {
             c.back_culled += 1;
             return None;

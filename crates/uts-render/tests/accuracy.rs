@@ -7,8 +7,8 @@ use uts_format::{Lattice, LatticeTriangle};
 use uts_mesh::{procedural, Mesh};
 use uts_render::quantize::quantize_mesh;
 use uts_render::{
-    compare, render_triangles, Accuracy, BlockBounds, Camera, FaceCulling, LatticeBox, Method, NormalCone, RenderOptions,
-    Rendered, StreamRenderer, Supersample,
+    compare, render_triangles, Accuracy, BlockBounds, Camera, FaceCulling, LatticeBox, Method,
+    NormalCone, RenderOptions, Rendered, StreamRenderer, Supersample,
 };
 
 const W: u32 = 160;
@@ -36,7 +36,13 @@ fn run(cam: &Camera, l: &Lattice, t: &[LatticeTriangle], opts: RenderOptions) ->
     render_triangles(cam, l, t, opts).unwrap()
 }
 
-fn against_reference(name: &str, cam: &Camera, l: &Lattice, t: &[LatticeTriangle], opts: RenderOptions) -> (Accuracy, Rendered) {
+fn against_reference(
+    name: &str,
+    cam: &Camera,
+    l: &Lattice,
+    t: &[LatticeTriangle],
+    opts: RenderOptions,
+) -> (Accuracy, Rendered) {
     let m = run(cam, l, t, opts);
     let r = run(cam, l, t, opts.with_method(Method::Reference));
     let a = compare(&m.frame, &r.frame, &m.grid);
@@ -51,7 +57,15 @@ fn exact_leaves_no_holes_inside_the_silhouette_of_a_uts_sphere() {
     let (_, l, t) = sphere(6);
     let cam = camera_at(3.6);
     for ss in [Supersample::X1, Supersample::X4] {
-        let (a, _) = against_reference("exact", &cam, &l, &t, RenderOptions::default().with_method(Method::Exact).with_supersample(ss));
+        let (a, _) = against_reference(
+            "exact",
+            &cam,
+            &l,
+            &t,
+            RenderOptions::default()
+                .with_method(Method::Exact)
+                .with_supersample(ss),
+        );
         assert_eq!(a.interior_holes, 0, "{a:?}");
         assert!(a.hole_share < 0.01 && a.spill_share < 0.01, "{a:?}");
         assert!(a.depth_rel_median < 1e-5, "{a:?}");
@@ -70,7 +84,10 @@ fn paper_on_a_uts_sphere_at_dmin_matches_the_reference_closely() {
     assert!(a.spill_share < 0.03, "{a:?}");
     // The hit sits at the nearest vertex: error up to a triangle, ~1/165 of the distance.
     assert!(a.depth_rel_median < 1.0 / focal_px(), "{a:?}");
-    assert!(a.depth_rel_median > 0.0, "paper puts hits at vertex distances, not on the plane");
+    assert!(
+        a.depth_rel_median > 0.0,
+        "paper puts hits at vertex distances, not on the plane"
+    );
     assert!(a.normal_deg_median < 5.0, "{a:?}");
     assert!(m.stats.counters.writes > 0);
 }
@@ -82,13 +99,22 @@ fn paper_without_subdivision_leaves_holes_that_sierpinski_repairs() {
     let cam = camera_at(2.3);
     let bare = RenderOptions::default().with_max_depth(0);
     let (a0, m0) = against_reference("paper depth 0 at 0.5 Dmin", &cam, &l, &t, bare);
-    let (a1, m1) = against_reference("paper subdivided at 0.5 Dmin", &cam, &l, &t, RenderOptions::default());
+    let (a1, m1) = against_reference(
+        "paper subdivided at 0.5 Dmin",
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default(),
+    );
     assert!(a0.interior_holes > 0, "{a0:?}");
     assert_eq!(m0.stats.counters.children, 0);
     assert!(m0.stats.counters.capped > 0);
     assert!(m1.stats.counters.children > 0);
     assert_eq!(m1.stats.counters.capped, 0);
-    assert!(a1.interior_holes * 20 < a0.interior_holes.max(20), "{a0:?} {a1:?}");
+    assert!(
+        a1.interior_holes * 20 < a0.interior_holes.max(20),
+        "{a0:?} {a1:?}"
+    );
 }
 
 #[test]
@@ -97,9 +123,18 @@ fn supersampling_subdivides_and_keeps_the_silhouette_closed() {
     let cam = camera_at(3.6);
     let mut children = 0;
     for ss in [Supersample::X4, Supersample::X16] {
-        let (a, m) = against_reference(&format!("paper {ss:?}"), &cam, &l, &t, RenderOptions::default().with_supersample(ss));
+        let (a, m) = against_reference(
+            &format!("paper {ss:?}"),
+            &cam,
+            &l,
+            &t,
+            RenderOptions::default().with_supersample(ss),
+        );
         assert!(a.interior_hole_share < 1e-3, "{a:?}");
-        assert!(m.stats.counters.children > children, "more samples need more children");
+        assert!(
+            m.stats.counters.children > children,
+            "more samples need more children"
+        );
         children = m.stats.counters.children;
     }
 }
@@ -108,7 +143,12 @@ fn supersampling_subdivides_and_keeps_the_silhouette_closed() {
 fn quad(s: f32, z: f32) -> Mesh {
     let h = 0.5 * s;
     Mesh::new(
-        vec![Vec3::new(-h, -h, z), Vec3::new(h, -h, z), Vec3::new(h, h, z), Vec3::new(-h, h, z)],
+        vec![
+            Vec3::new(-h, -h, z),
+            Vec3::new(h, -h, z),
+            Vec3::new(h, h, z),
+            Vec3::new(-h, h, z),
+        ],
         vec![[0, 1, 2], [0, 2, 3]],
     )
 }
@@ -117,16 +157,41 @@ fn quad(s: f32, z: f32) -> Mesh {
 fn triangles_much_larger_than_a_pixel() {
     // Two triangles covering about 100 x 100 pixels.
     let (l, t) = quantize_mesh(&quad(1.0, 0.0), 1e-3).unwrap();
-    let cam = Camera::new(DVec3::new(0.0, 0.0, 1.0 * focal_px() / 100.0), DVec3::ZERO, DVec3::Y, FOV, W, H);
-    let (ex, _) = against_reference("exact big quad", &cam, &l, &t, RenderOptions::default().with_method(Method::Exact));
+    let cam = Camera::new(
+        DVec3::new(0.0, 0.0, 1.0 * focal_px() / 100.0),
+        DVec3::ZERO,
+        DVec3::Y,
+        FOV,
+        W,
+        H,
+    );
+    let (ex, _) = against_reference(
+        "exact big quad",
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default().with_method(Method::Exact),
+    );
     assert_eq!(ex.interior_holes, 0);
     assert!(ex.reference_covered > 9000, "{ex:?}");
     // The article's stages alone: one ray per triangle.
-    let (bare, mb) = against_reference("paper depth 0 big quad", &cam, &l, &t, RenderOptions::default().with_max_depth(0));
+    let (bare, mb) = against_reference(
+        "paper depth 0 big quad",
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default().with_max_depth(0),
+    );
     assert!(mb.stats.samples_covered <= 2);
     assert!(bare.hole_share > 0.99);
     // What uts does: subdivide on the fly up to the depth cap.
-    let (sub, ms) = against_reference("paper subdivided big quad", &cam, &l, &t, RenderOptions::default());
+    let (sub, ms) = against_reference(
+        "paper subdivided big quad",
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default(),
+    );
     assert!(sub.interior_hole_share < 1e-3, "{sub:?}");
     assert!(ms.stats.counters.children > 1000);
     // A cap too low for the size is counted, not hidden.
@@ -138,22 +203,52 @@ fn triangles_much_larger_than_a_pixel() {
 fn triangles_behind_the_eye_and_across_the_near_plane() {
     // A quad behind the eye: nothing drawn by any method, counted as near-culled.
     let (l, t) = quantize_mesh(&quad(1.0, 2.0), 1e-3).unwrap();
-    let cam = Camera::new(DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, 0.0, 0.0), DVec3::Y, FOV, W, H);
+    let cam = Camera::new(
+        DVec3::new(0.0, 0.0, 1.0),
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::Y,
+        FOV,
+        W,
+        H,
+    );
     for m in [Method::Paper, Method::Exact, Method::Reference] {
-        let r = run(&cam, &l, &t, RenderOptions::default().with_method(m).with_culling(FaceCulling::None));
+        let r = run(
+            &cam,
+            &l,
+            &t,
+            RenderOptions::default()
+                .with_method(m)
+                .with_culling(FaceCulling::None),
+        );
         assert_eq!(r.stats.samples_covered, 0, "{m:?}");
     }
-    let p = run(&cam, &l, &t, RenderOptions::default().with_culling(FaceCulling::None));
+    let p = run(
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default().with_culling(FaceCulling::None),
+    );
     assert_eq!(p.stats.counters.near_culled, 2);
     // A long floor strip crossing the near plane: the streaming methods drop
     // the triangles that cross it (counted), the reference draws their
     // visible part: the difference shows as holes near the bottom edge.
     let floor = Mesh::new(
-        vec![Vec3::new(-1.0, -0.3, 2.0), Vec3::new(1.0, -0.3, 2.0), Vec3::new(1.0, -0.3, -3.0), Vec3::new(-1.0, -0.3, -3.0)],
+        vec![
+            Vec3::new(-1.0, -0.3, 2.0),
+            Vec3::new(1.0, -0.3, 2.0),
+            Vec3::new(1.0, -0.3, -3.0),
+            Vec3::new(-1.0, -0.3, -3.0),
+        ],
         vec![[0, 1, 2], [0, 2, 3]],
     );
     let (l, t) = quantize_mesh(&floor, 1e-3).unwrap();
-    let (a, m) = against_reference("exact floor across near plane", &cam, &l, &t, RenderOptions::default().with_method(Method::Exact));
+    let (a, m) = against_reference(
+        "exact floor across near plane",
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default().with_method(Method::Exact),
+    );
     assert_eq!(m.stats.counters.near_culled, 2);
     assert!(a.hole_share > 0.99, "{a:?}");
 }
@@ -164,10 +259,16 @@ fn grazing_angles() {
     let g = procedural::grid(200, 200, 0.01);
     let (l, t) = quantize_mesh(&g, 1e-4).unwrap();
     let b = g.bounds();
-    let c = DVec3::from(b.center_m());
+    let c = b.center_m();
     let cam = Camera::new(c + DVec3::new(0.0, -1.6, 0.05), c, DVec3::Z, FOV, W, H);
     let opts = RenderOptions::default().with_culling(FaceCulling::None);
-    let (ex, _) = against_reference("exact grazing", &cam, &l, &t, opts.with_method(Method::Exact));
+    let (ex, _) = against_reference(
+        "exact grazing",
+        &cam,
+        &l,
+        &t,
+        opts.with_method(Method::Exact),
+    );
     assert_eq!(ex.interior_holes, 0, "{ex:?}");
     let (pa, _) = against_reference("paper grazing", &cam, &l, &t, opts);
     assert!(pa.reference_covered > 0);
@@ -177,8 +278,21 @@ fn grazing_angles() {
 #[test]
 fn objects_crossing_the_screen_border() {
     let (_, l, t) = sphere(6);
-    let cam = Camera::new(DVec3::new(0.0, 0.0, 3.6), DVec3::new(0.9, 0.6, 0.0), DVec3::Y, FOV, W, H);
-    let (ex, m) = against_reference("exact border", &cam, &l, &t, RenderOptions::default().with_method(Method::Exact));
+    let cam = Camera::new(
+        DVec3::new(0.0, 0.0, 3.6),
+        DVec3::new(0.9, 0.6, 0.0),
+        DVec3::Y,
+        FOV,
+        W,
+        H,
+    );
+    let (ex, m) = against_reference(
+        "exact border",
+        &cam,
+        &l,
+        &t,
+        RenderOptions::default().with_method(Method::Exact),
+    );
     assert_eq!(ex.interior_holes, 0);
     assert!(m.stats.counters.offscreen > 0);
     let (pa, mp) = against_reference("paper border", &cam, &l, &t, RenderOptions::default());
@@ -195,14 +309,24 @@ fn an_empty_stream_gives_a_background_frame() {
         assert_eq!(r.stats.samples_covered, 0);
         assert_eq!(r.stats.counters.triangles, 0);
         let img = uts_render::shade::shade(&r.frame, &r.grid);
-        assert!(img.rgb.chunks(3).all(|p| p == uts_render::shade::BACKGROUND));
+        assert!(img
+            .rgb
+            .chunks(3)
+            .all(|p| p == uts_render::shade::BACKGROUND));
     }
 }
 
 #[test]
 fn a_camera_inside_the_object() {
     let (_, l, t) = sphere(5);
-    let cam = Camera::new(DVec3::new(0.1, 0.0, 0.2), DVec3::new(0.0, 0.0, -1.0), DVec3::Y, FOV, W, H);
+    let cam = Camera::new(
+        DVec3::new(0.1, 0.0, 0.2),
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::Y,
+        FOV,
+        W,
+        H,
+    );
     // Seen from inside a closed surface every triangle faces away: back-face
     // culling (the default) leaves the frame empty.
     let r = run(&cam, &l, &t, RenderOptions::default());
@@ -210,7 +334,15 @@ fn a_camera_inside_the_object() {
     assert!(r.stats.counters.back_culled > 0);
     // Drawing both sides shows the inside wall, all over the screen.
     for m in [Method::Exact, Method::Paper] {
-        let (a, r) = against_reference("inside", &cam, &l, &t, RenderOptions::default().with_method(m).with_culling(FaceCulling::None));
+        let (a, r) = against_reference(
+            "inside",
+            &cam,
+            &l,
+            &t,
+            RenderOptions::default()
+                .with_method(m)
+                .with_culling(FaceCulling::None),
+        );
         assert_eq!(a.reference_covered, (W * H) as u64);
         assert!(a.hole_share < 1e-3, "{m:?} {a:?}");
         // The half of the sphere behind the eye is dropped at the near plane.
@@ -223,7 +355,9 @@ fn output_does_not_depend_on_block_boundaries() {
     let (_, l, t) = sphere(5);
     let cam = camera_at(3.0);
     for m in [Method::Paper, Method::Exact] {
-        let opts = RenderOptions::default().with_method(m).with_supersample(Supersample::X4);
+        let opts = RenderOptions::default()
+            .with_method(m)
+            .with_supersample(Supersample::X4);
         let whole = run(&cam, &l, &t, opts);
         let scene = LatticeBox::around(&t).unwrap();
         let mut s = StreamRenderer::new(&cam, &l, scene, opts).unwrap();
@@ -267,7 +401,13 @@ fn blocks_outside_the_view_or_facing_away_are_culled_whole() {
     };
     s.render_block(&[], Some(&beh));
     // The whole sphere with a box that holds it: drawn.
-    s.render_block(&t, Some(&BlockBounds { bbox: scene, cone: None }));
+    s.render_block(
+        &t,
+        Some(&BlockBounds {
+            bbox: scene,
+            cone: None,
+        }),
+    );
     let r = s.finish();
     assert_eq!(r.stats.blocks, 3);
     assert_eq!(r.stats.blocks_culled_facing, 1);

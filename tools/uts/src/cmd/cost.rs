@@ -30,26 +30,27 @@ use crate::error::{CmdError, CmdResult};
 
 const EXAMPLES: &str = "\
 Examples:
-  uts cost                                  K_op (22) for S = 0..4 on Fig. 2's ideal case, cruiser, office
-  uts cost --scene office --supersample 16  one scene at 16 samples per pixel (S = 2)
-  uts cost --triangles 1.1e6 --rays 786432 --tri-per-ray 1 --saarcor-tri-per-ray 3
-                                            a scene given by numbers (the rest from --scene, default ideal)
-  uts cost --trav-per-tri 1                 the other reading of (21b): one traversal step per tested triangle
-  uts cost --json                           everything as one JSON object
-  uts cost --measure bunny.uts              counted operations per stage at 1, 4, 16 samples per pixel beside (21a)
-  uts cost --measure bunny.uts --supersample 4 --width 256 --height 192 --dir 1,0.5,1
-  uts cost --simulate bunny.uts             the 5-stage processor on the file's stream; Table 2 at 30 fps
-  uts cost --simulate bunny.uts --lanes 4 --units 2 --bus-bits-per-clock 16 --clock-mhz 200
-
-Camera (measure, simulate): by default the file's view record gives the screen, the
-pixel angle alpha (vertical fov = 2 atan(H alpha / 2)) and Dmin; the eye is Dmin from
-the centre of the file's box along --dir (default 0,0,1). Without a view record:
-1024 x 768, fov 0.75 rad, the distance of (15).
+  uts cost                            K_op (22), S = 0..4, Fig. 2's three scenes
+  uts cost --scene office --supersample 16
+                                      one scene at 16 samples per pixel (S = 2)
+  uts cost --triangles 1.1e6 --tri-per-ray 1 --saarcor-tri-per-ray 3
+                                      a scene given by numbers (rest: ideal)
+  uts cost --trav-per-tri 1           the other reading of (21b)
+  uts cost --json                     everything as one JSON object
+  uts cost --measure spot.uts         counted ops at 1, 4, 16 samples beside (21a)
+  uts cost --measure spot.uts --supersample 4 --width 256 --height 192 --dir 1,0.5,1
+  uts cost --simulate spot.uts        the 5-stage processor; Table 2 at 30 fps
+  uts cost --simulate spot.uts --lanes 4 --units 2 --bus-bits-per-clock 16
 
 The model (docs/cost.md gives the reconstruction of the garbled print):
   (21a) N_prop = T (3 N_vert + (V - 3) N'_vert + K N_test) + 4^S R T_R N_t
   (21b) N_SaarCOR = 4^S R T_R' (n_trav N_trav + N_trans + N_inter)
-  (22)  K_op = N_prop / N_SaarCOR       with V = (2^S + 2)(2^S + 1) / 2, K = 4^S";
+  (22)  K_op = N_prop / N_SaarCOR,  V = (2^S + 2)(2^S + 1) / 2,  K = 4^S
+
+Camera (--measure, --simulate): the file's view record gives the screen,
+the pixel angle alpha (vertical fov = 2 atan(H alpha / 2)) and Dmin; the
+eye is Dmin from the centre of the file's box along --dir (default 0,0,1).
+Without a view record: 1024 x 768, fov 0.75 rad, the distance of (15).";
 
 /// Which of Fig. 2's scenes the model reports.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -233,6 +234,22 @@ fn supersamples(n: Option<u64>) -> Result<Vec<Supersample>, CmdError> {
     }
 }
 
+/// Most samples a frame may have (a 2 GiB frame buffer of 8-byte words).
+const MAX_SAMPLES: u64 = 1 << 28;
+
+fn check_frame_size(camera: &Camera, ss: Supersample) -> Result<(), CmdError> {
+    let n = camera.width_px as u64 * camera.height_px as u64 * ss.count() as u64;
+    if n > MAX_SAMPLES {
+        return Err(CmdError::Input(format!(
+            "{} x {} px at {} samples per pixel is {n} samples, more than {MAX_SAMPLES}; use a smaller --width/--height",
+            camera.width_px,
+            camera.height_px,
+            ss.count()
+        )));
+    }
+    Ok(())
+}
+
 fn setup(s: &UtsStream, camera: Camera, ss: Supersample, cull: bool) -> FrameSetup {
     FrameSetup {
         camera,
@@ -271,6 +288,7 @@ fn run_measure(args: &Args, p: &Path) -> CmdResult {
     let blocks = s.stream_blocks();
     let mut measurements = Vec::new();
     for ss in supersamples(args.supersample)? {
+        check_frame_size(&camera, ss)?;
         let m = measure(&setup(&s, camera, ss, !args.camera.no_cull), &blocks, &opts)
             .map_err(CmdError::input)?;
         measurements.push(m);
@@ -388,6 +406,8 @@ fn run_simulate(args: &Args, p: &Path) -> CmdResult {
         )));
     }
     let ss = supersamples(Some(args.supersample.unwrap_or(1)))?[0];
+    check_frame_size(&camera, ss)?;
+    check_frame_size(&camera, Supersample::X16)?;
     let blocks = s.stream_blocks();
     let cull = !args.camera.no_cull;
     let (frame, _) = simulate_frame(&setup(&s, camera, ss, cull), &blocks, &hw, true)
@@ -536,8 +556,8 @@ struct SceneReport {
     points: Vec<KopPoint>,
     /// Is the proposed approach cheaper (K_op < 1) at every point?
     cheaper_everywhere: bool,
-    /// Does K_op fall as supersampling rises?
-    falls_with_supersampling: bool,
+    /// Does K_op fall as supersampling rises? (`null` for a single point.)
+    falls_with_supersampling: Option<bool>,
 }
 
 #[derive(Serialize)]
@@ -608,7 +628,8 @@ fn run_model(args: &Args) -> CmdResult {
                 .map_err(CmdError::input)?,
         };
         let cheaper_everywhere = points.iter().all(|p| p.k_op.all < 1.0);
-        let falls_with_supersampling = points.windows(2).all(|w| w[1].k_op.all < w[0].k_op.all);
+        let falls_with_supersampling =
+            (points.len() >= 2).then(|| points.windows(2).all(|w| w[1].k_op.all < w[0].k_op.all));
         reports.push(SceneReport {
             scene: s,
             points,
@@ -666,7 +687,9 @@ fn model_text(r: &ModelReport) -> String {
             o,
             "  proposed cheaper at every S: {}; K_op falls as S rises: {}",
             yes(s.cheaper_everywhere),
-            yes(s.falls_with_supersampling)
+            s.falls_with_supersampling
+                .map(yes)
+                .unwrap_or("n/a (one point)")
         );
     }
     o

@@ -16,8 +16,8 @@ use uts_render::image_out::{write_depth_png, write_rgb_png};
 use uts_render::quantize::quantize_mesh;
 use uts_render::shade::{depth_image, normal_image, shade};
 use uts_render::{
-    compare, Accuracy, BlockBounds, Camera, FaceCulling, LatticeBox, Method, NormalCone, RenderOptions, RenderStats,
-    Rendered, StreamRenderer, Supersample,
+    compare, Accuracy, BlockBounds, Camera, FaceCulling, LatticeBox, Method, NormalCone,
+    RenderOptions, RenderStats, Rendered, StreamRenderer, Supersample,
 };
 
 use crate::error::{CmdError, CmdResult};
@@ -137,7 +137,11 @@ fn parse_supersample(s: &str) -> Result<u32, String> {
 fn parse_vec3(s: &str) -> Result<DVec3, String> {
     let v: Vec<f64> = s
         .split(',')
-        .map(|c| c.trim().parse::<f64>().map_err(|e| format!("`{c}` is not a number: {e}")))
+        .map(|c| {
+            c.trim()
+                .parse::<f64>()
+                .map_err(|e| format!("`{c}` is not a number: {e}"))
+        })
         .collect::<Result<_, _>>()?;
     if v.len() != 3 || !v.iter().all(|c| c.is_finite()) {
         return Err(format!("expected three finite numbers X,Y,Z, got `{s}`"));
@@ -217,9 +221,9 @@ fn open(input: &Path) -> Result<(Source, f64), CmdError> {
     let mut r: Box<dyn Read> = if input.as_os_str() == "-" {
         Box::new(std::io::stdin().lock())
     } else {
-        Box::new(BufReader::new(
-            File::open(input).map_err(|e| CmdError::Input(format!("cannot open {label}: {e}")))?,
-        ))
+        Box::new(BufReader::new(File::open(input).map_err(|e| {
+            CmdError::Input(format!("cannot open {label}: {e}"))
+        })?))
     };
     let mut magic = [0u8; 4];
     let mut got = 0;
@@ -234,7 +238,8 @@ fn open(input: &Path) -> Result<(Source, f64), CmdError> {
     let head = magic[..got].to_vec();
     if head == uts_format::header::MAGIC {
         let chained: Box<dyn Read> = Box::new(Cursor::new(head).chain(r));
-        let reader = BlockReader::open(chained).map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
+        let reader =
+            BlockReader::open(chained).map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
         return Ok((Source::Packed(reader), t0.elapsed().as_secs_f64()));
     }
     // Not a packed file: read it whole as a mesh.
@@ -248,20 +253,29 @@ fn open(input: &Path) -> Result<(Source, f64), CmdError> {
                 "{label} is neither a packed UTS file (magic UTSF) nor a mesh format uts reads; pack it with `uts pack` or give an OBJ/PLY/STL/glTF file"
             ))
         })?;
-    let mesh = uts_io::read_mesh_from(&bytes, format).map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
+    let mesh = uts_io::read_mesh_from(&bytes, format)
+        .map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
     // A lattice 2^18 steps across the object: far below a pixel at any
     // distance the object fits the screen from.
     let side = mesh.bounds().largest_side_m();
-    let dl = if side > 0.0 { side / (1u32 << 18) as f64 } else { 1e-6 };
-    let (lattice, tris) = quantize_mesh(&mesh, dl).map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
+    let dl = if side > 0.0 {
+        side / (1u32 << 18) as f64
+    } else {
+        1e-6
+    };
+    let (lattice, tris) =
+        quantize_mesh(&mesh, dl).map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
     Ok((Source::Mesh(lattice, tris), t0.elapsed().as_secs_f64()))
 }
 
 fn build_camera(a: &Args, centre: DVec3, radius_m: f64) -> Result<Camera, CmdError> {
     let file: CameraFile = match &a.camera {
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|e| CmdError::Input(format!("cannot read camera file {}: {e}", p.display())))?;
-            toml::from_str(&text).map_err(|e| CmdError::Input(format!("camera file {}: {e}", p.display())))?
+            let text = std::fs::read_to_string(p).map_err(|e| {
+                CmdError::Input(format!("cannot read camera file {}: {e}", p.display()))
+            })?;
+            toml::from_str(&text)
+                .map_err(|e| CmdError::Input(format!("camera file {}: {e}", p.display())))?
         }
         None => CameraFile::default(),
     };
@@ -273,12 +287,26 @@ fn build_camera(a: &Args, centre: DVec3, radius_m: f64) -> Result<Camera, CmdErr
         (Some(e), Some(l)) => (e, l),
         (None, None) => {
             let dist = radius_m.max(1e-9) / (0.5 * fov.clamp(1.0, 179.0).to_radians()).sin();
-            (centre + DVec3::new(0.25, 0.2, 1.0).normalize() * dist, centre)
+            (
+                centre + DVec3::new(0.25, 0.2, 1.0).normalize() * dist,
+                centre,
+            )
         }
         (Some(e), None) => (e, centre),
-        (None, Some(_)) => return Err(CmdError::Input("--look-at needs --eye (or neither, for the default camera)".into())),
+        (None, Some(_)) => {
+            return Err(CmdError::Input(
+                "--look-at needs --eye (or neither, for the default camera)".into(),
+            ))
+        }
     };
-    let mut cam = Camera::new(eye, look, up, fov, a.width.or(file.width).unwrap_or(1024), a.height.or(file.height).unwrap_or(768));
+    let mut cam = Camera::new(
+        eye,
+        look,
+        up,
+        fov,
+        a.width.or(file.width).unwrap_or(1024),
+        a.height.or(file.height).unwrap_or(768),
+    );
     cam.near_m = a.near.or(file.near);
     cam.ray_grid(1).map_err(CmdError::input)?;
     Ok(cam)
@@ -292,7 +320,11 @@ struct Pass {
     source: &'static str,
 }
 
-fn render_pass(a: &Args, opts: RenderOptions, fixed_camera: Option<Camera>) -> Result<Pass, CmdError> {
+fn render_pass(
+    a: &Args,
+    opts: RenderOptions,
+    fixed_camera: Option<Camera>,
+) -> Result<Pass, CmdError> {
     let (src, mut decode_s) = open(&a.input)?;
     let label = a.input.display();
     match src {
@@ -309,7 +341,8 @@ fn render_pass(a: &Args, opts: RenderOptions, fixed_camera: Option<Camera>) -> R
                 Some(c) => c,
                 None => build_camera(a, o + DVec3::splat(0.5 * side), 0.5 * 3f64.sqrt() * side)?,
             };
-            let mut r = StreamRenderer::new(&camera, &h.lattice, scene, opts).map_err(CmdError::input)?;
+            let mut r =
+                StreamRenderer::new(&camera, &h.lattice, scene, opts).map_err(CmdError::input)?;
             let mut largest = 0u64;
             loop {
                 let t0 = Instant::now();
@@ -339,14 +372,16 @@ fn render_pass(a: &Args, opts: RenderOptions, fixed_camera: Option<Camera>) -> R
             })
         }
         Source::Mesh(lattice, tris) => {
-            let scene = LatticeBox::around(&tris).ok_or_else(|| CmdError::Input(format!("{label}: the mesh has no triangles")))?;
+            let scene = LatticeBox::around(&tris)
+                .ok_or_else(|| CmdError::Input(format!("{label}: the mesh has no triangles")))?;
             let lo = lattice.dequantize(scene.min);
             let hi = lattice.dequantize(scene.max);
             let camera = match fixed_camera {
                 Some(c) => c,
                 None => build_camera(a, 0.5 * (lo + hi), 0.5 * (hi - lo).length())?,
             };
-            let mut r = StreamRenderer::new(&camera, &lattice, scene, opts).map_err(CmdError::input)?;
+            let mut r =
+                StreamRenderer::new(&camera, &lattice, scene, opts).map_err(CmdError::input)?;
             r.render_block(&tris, None);
             Ok(Pass {
                 rendered: r.finish(),
@@ -367,7 +402,8 @@ pub fn run(a: Args) -> CmdResult {
         MethodArg::Exact => Method::Exact,
         MethodArg::Reference => Method::Reference,
     };
-    let ss = Supersample::from_count(a.supersample).ok_or_else(|| CmdError::Input("--supersample must be 1, 4 or 16".into()))?;
+    let ss = Supersample::from_count(a.supersample)
+        .ok_or_else(|| CmdError::Input("--supersample must be 1, 4 or 16".into()))?;
     let opts = RenderOptions::default()
         .with_method(method)
         .with_supersample(ss)
@@ -377,12 +413,18 @@ pub fn run(a: Args) -> CmdResult {
         })
         .with_max_depth(a.max_depth);
     if a.against_reference && a.input.as_os_str() == "-" {
-        return Err(CmdError::Input("--against-reference reads the input twice; give a file, not `-`".into()));
+        return Err(CmdError::Input(
+            "--against-reference reads the input twice; give a file, not `-`".into(),
+        ));
     }
     let pass = render_pass(&a, opts, None)?;
     let accuracy = if a.against_reference {
         let r = render_pass(&a, opts.with_method(Method::Reference), Some(pass.camera))?;
-        Some(compare(&pass.rendered.frame, &r.rendered.frame, &pass.rendered.grid))
+        Some(compare(
+            &pass.rendered.frame,
+            &r.rendered.frame,
+            &pass.rendered.grid,
+        ))
     } else {
         None
     };
@@ -390,7 +432,11 @@ pub fn run(a: Args) -> CmdResult {
     let t_shade = Instant::now();
     let Rendered { frame, grid, stats } = &pass.rendered;
     let img = shade(frame, grid);
-    let create = |p: &Path| File::create(p).map(BufWriter::new).map_err(|e| CmdError::Input(format!("cannot create {}: {e}", p.display())));
+    let create = |p: &Path| {
+        File::create(p)
+            .map(BufWriter::new)
+            .map_err(|e| CmdError::Input(format!("cannot create {}: {e}", p.display())))
+    };
     write_rgb_png(create(&a.output)?, &img).map_err(CmdError::input)?;
     let mut depth_range = (None, None);
     if let Some(p) = &a.depth {
@@ -432,7 +478,11 @@ pub fn run(a: Args) -> CmdResult {
         samples_covered: stats.samples_covered,
         pixels_covered,
         seconds,
-        triangles_per_second: if stats.draw_s > 0.0 { stats.triangles_streamed as f64 / stats.draw_s } else { 0.0 },
+        triangles_per_second: if stats.draw_s > 0.0 {
+            stats.triangles_streamed as f64 / stats.draw_s
+        } else {
+            0.0
+        },
         depth_near_m: depth_range.0,
         depth_far_m: depth_range.1,
         frame_buffer_bytes: grid.ray_count() as u64 * 8,
@@ -441,7 +491,10 @@ pub fn run(a: Args) -> CmdResult {
         accuracy,
     };
     if a.json {
-        println!("{}", serde_json::to_string(&report).map_err(CmdError::input)?);
+        println!(
+            "{}",
+            serde_json::to_string(&report).map_err(CmdError::input)?
+        );
     } else {
         println!(
             "{}: {} triangles streamed ({} blocks, {} culled), {} drawn, {} children, {} of {} pixels covered; {} {}x{} ss{} in {:.3} s draw ({:.1} M triangles/s), {:.3} s decode",
