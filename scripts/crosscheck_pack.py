@@ -23,9 +23,14 @@ decoder, against MESH snapped to that lattice (the quantized input):
   non-manifold edges, components, Euler characteristic), and is watertight
   when MESH was (unless snapping itself merged vertices closer than dl,
   which is reported);
+- the maximum decoded error uts pack reports (``max_error_dl``) equals ours
+  to 1e-3 dl plus float32 rounding;
 - bits per triangle = file size * 8 / triangles, and the figure uts reports
   (``--pack-json``, the object of ``uts pack --json``, and ``uts info``) agrees
-  to 1e-6 relative (or to the rounding of the printed value).
+  to 1e-6 relative (or to the rounding of the printed value); the byte
+  breakdown of ``uts info`` (file header, block headers, payloads, end
+  record) sums to the file size (for a zstd transport: to the raw stream
+  size uts pack reports).
 
 Exit code 0 when every check passes, 1 when one fails, 2 on unusable input.
 """
@@ -168,6 +173,11 @@ def main(argv: list[str] | None = None) -> int:
     rep.check("vertex_error_le_half_lsb", float(err.max()) <= dl / 2 + tol, max_err_dl, 0.5,
               f"per axis, in dl; +{tol:.3g} m (1e-6 dl + float32 rounding)")
     rep.figures["vertices_over_half_lsb"] = int((err > dl / 2 + tol).any(axis=1).sum())
+    reported_err = uc.deep_find(pack_json, "max_error_dl") if pack_json else None
+    if reported_err is not None:
+        lim = 1e-3 + tol / dl
+        rep.check("pack_json_max_error_dl_agrees", abs(reported_err - max_err_dl) <= lim, reported_err, max_err_dl,
+                  f"+-{lim:.3g} dl (float32 decoded file)")
     q_src = np.round((src - origin) / dl)
     snapped = origin + q_src * dl
     dq = np.abs(vd - snapped)
@@ -229,6 +239,19 @@ def main(argv: list[str] | None = None) -> int:
         bytes_rep = uc.deep_find(obj, "bytes") or uc.deep_find(obj, "file_bytes")
         if isinstance(bytes_rep, int):
             rep.equal(f"{source}_bytes_agree", bytes_rep, size)
+    parts = {k: uc.deep_find(info, k) for k in ("bytes_file_header", "bytes_block_headers", "bytes_payloads",
+                                                "bytes_end_record")} if info else {}
+    if parts and all(isinstance(x, int) for x in parts.values()):
+        rep.figures["info_byte_breakdown"] = parts
+        transport = uc.deep_find(info, "transport")
+        if transport in (None, "raw"):
+            rep.equal("info_byte_breakdown_sums_to_file_size", sum(parts.values()), size)
+        else:
+            # The breakdown is of the block stream before the transport layer.
+            raw = uc.deep_find(pack_json, "raw_bytes") if pack_json else None
+            rep.figures["transport"] = transport
+            if isinstance(raw, int):
+                rep.equal("info_byte_breakdown_sums_to_raw_stream", sum(parts.values()), raw)
     tmpdir.cleanup()
     return rep.emit(a.json)
 

@@ -17,7 +17,9 @@ and compares per pixel:
 - depth: the distance from the eye to the hit, relative to Embree's
   (|t - t_ref| / t_ref), and in pixel footprints at that distance
   (|t - t_ref| / (t_ref * pixel angle)); median, 99th percentile and maximum
-  over the pixels both cover. The depth image's own quantization (stated by
+  over the pixels both cover; depth outliers are pixels off by more than
+  1e-3 of the distance (or 8 depth-image steps): the method shows another
+  surface there than Embree. The depth image's own quantization (stated by
   uts in its JSON) is reported beside it and added to the tolerance.
 
 Camera conventions (``crates/uts-render/src/camera.rs``): eye, look-at and
@@ -45,7 +47,6 @@ Exit code 0 when every check passes, 1 when one fails, 2 on unusable input.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import tempfile
 import time
@@ -129,7 +130,12 @@ def decode_depth_png(img: np.ndarray, uts_json: dict | None) -> tuple[np.ndarray
     return np.where(g > 0, t, np.inf), float(step_rel)
 
 
-def compare(t: np.ndarray, ref: np.ndarray, pixel_angle_rad: float) -> dict:
+#: Relative depth error beyond which a pixel counts as a depth outlier (it
+#: shows another surface than Embree's), at least 8 depth-image steps.
+OUTLIER_REL = 1e-3
+
+
+def compare(t: np.ndarray, ref: np.ndarray, pixel_angle_rad: float, step_rel: float = 0.0) -> dict:
     """Coverage and depth figures of one method against the reference."""
     from scipy.ndimage import binary_dilation, binary_erosion
 
@@ -143,6 +149,8 @@ def compare(t: np.ndarray, ref: np.ndarray, pixel_angle_rad: float) -> dict:
     rel = np.abs(t[both] - ref[both]) / ref[both]
     px = rel / pixel_angle_rad
     q = (lambda a, p: float(np.percentile(a, p)) if len(a) else 0.0)
+    outlier_rel = max(OUTLIER_REL, 8 * step_rel)
+    outliers = int((rel > outlier_rel).sum())
     return {
         "covered_reference_px": n_ref, "covered_px": int(cov.sum()),
         "holes_px": int(holes.sum()), "spills_px": int(spills.sum()),
@@ -150,6 +158,8 @@ def compare(t: np.ndarray, ref: np.ndarray, pixel_angle_rad: float) -> dict:
         "interior_holes_px": int((holes & interior).sum()), "interior_spills_px": int((spills & outside).sum()),
         "depth_rel_median": q(rel, 50), "depth_rel_p99": q(rel, 99), "depth_rel_max": float(rel.max()) if len(rel) else 0.0,
         "depth_px_median": q(px, 50), "depth_px_p99": q(px, 99),
+        "depth_outlier_rel": outlier_rel, "depth_outliers_px": outliers,
+        "depth_outliers_share": outliers / max(n_ref, 1),
     }
 
 
@@ -197,6 +207,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="exact: most holes + spills as a share of covered pixels (default 0.02)")
     ap.add_argument("--exact-max-depth-rel", type=float, default=1e-5,
                     help="exact: most median relative depth error beyond the image quantization (default 1e-5)")
+    ap.add_argument("--exact-max-outlier-share", type=float, default=0.002,
+                    help="exact: most share of covered pixels whose depth is off by more than 1e-3 "
+                         "(another surface; default 0.002: rays grazing an occluding edge)")
     ap.add_argument("--paper-max-holes-share", type=float, help="paper: most holes share (default: report only)")
     ap.add_argument("--paper-max-spills-share", type=float, help="paper: most spills share (default: report only)")
     ap.add_argument("--paper-max-depth-px", type=float,
@@ -208,11 +221,13 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     methods = [m.strip() for m in a.methods.split(",") if m.strip()]
 
-    work = Path(a.keep) if a.keep else Path(tempfile.mkdtemp(prefix="crosscheck_render_"))
+    # A TemporaryDirectory is removed when it is collected or at exit.
+    tmp = None if a.keep else tempfile.TemporaryDirectory(prefix="crosscheck_render_")
+    work = Path(a.keep) if a.keep else Path(tmp.name)
     work.mkdir(parents=True, exist_ok=True)
     rep = uc.Report(SCRIPT)
     vec = (lambda x: ",".join(repr(float(c)) for c in x))
-    cam = ["--eye", vec(a.eye), "--look-at", vec(a.look_at), "--up", vec(a.up), "--width", str(a.width),
+    cam = [f"--eye={vec(a.eye)}", f"--look-at={vec(a.look_at)}", f"--up={vec(a.up)}", "--width", str(a.width),
            "--height", str(a.height), "--fov", repr(float(a.fov)), "--culling", a.culling]
     try:
         if a.mesh:
@@ -251,7 +266,7 @@ def main(argv: list[str] | None = None) -> int:
         if t.shape != ref.shape:
             rep.check(f"{m}_depth_image_size", False, list(t.shape), list(ref.shape))
             continue
-        fig = compare(t, ref, pixel_angle)
+        fig = compare(t, ref, pixel_angle, step_rel)
         fig["depth_image_step_rel"] = step_rel
         rep.figures[m] = fig
         try:
@@ -270,6 +285,9 @@ def main(argv: list[str] | None = None) -> int:
             share = fig["holes_share"] + fig["spills_share"]
             rep.check("exact_edge_disagreement_share", share <= a.exact_max_edge_share, share,
                       a.exact_max_edge_share, "holes + spills over covered pixels")
+            rep.check("exact_depth_outliers_share", fig["depth_outliers_share"] <= a.exact_max_outlier_share,
+                      fig["depth_outliers_share"], a.exact_max_outlier_share,
+                      f"pixels off by more than {fig['depth_outlier_rel']:.3g} of the distance, over covered pixels")
             lim = a.exact_max_depth_rel + step_rel
             rep.check("exact_depth_rel_median", fig["depth_rel_median"] <= lim, fig["depth_rel_median"], lim,
                       f"{a.exact_max_depth_rel:g} + depth image step {step_rel:.3g}")
@@ -278,7 +296,10 @@ def main(argv: list[str] | None = None) -> int:
                              ("depth_px_median", a.paper_max_depth_px)):
                 if lim is not None:
                     rep.check(f"paper_{key}", fig[key] <= lim, fig[key], lim)
-    return rep.emit(a.json)
+    code = rep.emit(a.json)
+    if tmp is not None:
+        tmp.cleanup()
+    return code
 
 
 if __name__ == "__main__":

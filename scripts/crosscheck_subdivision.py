@@ -199,6 +199,8 @@ def main(argv: list[str] | None = None) -> int:
                     help="no MeshLab round that could exceed this many triangles (default 4e6)")
     ap.add_argument("--max-hausdorff-lmax", type=float, default=None,
                     help="fail when the two-sided Hausdorff distance exceeds this many Lmax (default: report only)")
+    ap.add_argument("--max-ratio-to-ideal", type=float, default=None,
+                    help="fail when output triangles exceed this multiple of the ideal count (19) (default: report only)")
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     a = ap.parse_args(argv)
     if not (a.lmax > 0 and np.isfinite(a.lmax)):
@@ -282,6 +284,14 @@ def main(argv: list[str] | None = None) -> int:
     tiny = int((0.5 * area2 < MIN_AREA_LMAX2 * lmax * lmax).sum())
     rep.check("no_degenerate_triangles", tiny == 0 and tout.degenerate_index_triangles == 0,
               tiny + tout.degenerate_index_triangles, 0, f"repeated corner or area < {MIN_AREA_LMAX2:g} Lmax^2")
+
+    # ---- triangle count against the ideal count (19)
+    area = float(0.5 * area2.sum())
+    ideal = area / (np.sqrt(3.0) / 4.0 * lmax * lmax)
+    rep.figures.update({"output_area_m2": area, "ideal_triangles_19": ideal, "ratio_to_ideal_19": len(fout) / ideal})
+    if a.max_ratio_to_ideal is not None:
+        rep.check("ratio_to_ideal_19", len(fout) / ideal <= a.max_ratio_to_ideal, len(fout) / ideal,
+                  a.max_ratio_to_ideal, "output triangles / (19) N = S / (sqrt(3)/4 Lmax^2)")
 
     # ---- MeshLab topology
     ml_in, ml_out = meshlab_topology(vin, fin), meshlab_topology(vout, fout)
@@ -374,7 +384,6 @@ def compare_with_uts(rep: uc.Report, uts: dict, lmax: float, longest: float, tin
         reported["ideal_triangles"] = val
         rep.check("uts_ideal_count_19_agrees", abs(val - ideal) <= UTS_AREA_REL_TOL * ideal, val, ideal,
                   f"(19) N = S / (sqrt(3)/4 Lmax^2) from our area; relative {UTS_AREA_REL_TOL:g}")
-    rep.figures["ratio_to_ideal_19"] = len(fout) / ideal
     for side, topo in (("input", tin), ("output", tout)):
         for what, ours in (("boundary_edges", topo.boundary_edges), ("non_manifold_edges", topo.non_manifold_edges)):
             alt = "before" if side == "input" else "after"

@@ -40,6 +40,8 @@ def add_t_junction(v: np.ndarray, f: np.ndarray) -> tuple[np.ndarray, np.ndarray
 
 
 def conforming_output(mesh, lmax):
+    """A conforming subdivision to ``lmax`` made by trimesh (no T-junctions
+    since trimesh 5), standing in for uts's output."""
     import trimesh
 
     v, f = uc.weld(*uc.load_mesh(mesh))
@@ -81,6 +83,7 @@ def test_t_junction_in_uts_output_is_caught(procedural, tmp_path):
 
 
 def _snap(v: np.ndarray, dl: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lattice origin (the box minimum) and ``v`` snapped to step ``dl``."""
     origin = v.min(axis=0)
     return origin, origin + np.round((v - origin) / dl) * dl
 
@@ -131,3 +134,20 @@ def test_vertex_moved_one_lsb_in_uts_unpack_is_caught(procedural, tmp_path):
     rc, rep = run_script("crosscheck_pack.py", sub, packed, "--unpacked", bad)
     assert rc == 1
     assert "vertex_error_le_half_lsb" in rep["failed"], rep["failed"]
+
+
+@pytest.mark.parametrize("script", ["crosscheck_subdivision.py", "crosscheck_pack.py", "crosscheck_render.py"])
+def test_scripts_have_help_and_reject_missing_files(script, tmp_path):
+    import subprocess
+    import sys
+
+    from conftest import SCRIPTS
+
+    helped = subprocess.run([sys.executable, str(SCRIPTS / script), "--help"], capture_output=True, text=True)
+    assert helped.returncode == 0 and "--json" in helped.stdout
+    missing = str(tmp_path / "missing.ply")
+    args = {"crosscheck_subdivision.py": [missing, missing, "--lmax", "0.1"],
+            "crosscheck_pack.py": [missing, missing, "--dl", "0.001", "--origin=0,0,0"],
+            "crosscheck_render.py": [missing, "--mesh", missing, "--eye=0,0,3", "--look-at=0,0,0"]}[script]
+    rc, rep = run_script(script, *args)
+    assert rc == 2 and rep["ok"] is False and "error" in rep, rep

@@ -1,7 +1,7 @@
 """``uts pack`` / ``uts unpack`` checked by ``crosscheck_pack.py``: both
 profiles on procedural meshes (subdivided first when the build has
 ``uts subdivide``) and on every shared model as it is (long edges take the
-escape path), one Lmax each.
+escape path), one Lmax each; and the zstd transport once.
 """
 
 from __future__ import annotations
@@ -17,12 +17,12 @@ from conftest import SHARED_MODELS, failed_checks, lmax_for, require_uts, run_sc
 PROFILES = ("paper", "compact")
 
 
-def pack_and_check(mesh: Path, lmax: float, profile: str, tmp_path: Path) -> dict:
+def pack_and_check(mesh: Path, lmax: float, profile: str, tmp_path: Path, extra: tuple[str, ...] = ()) -> dict:
     require_uts("pack", "--json", "--profile")
     require_uts("unpack", "-o")
     require_uts("info", "--json")
     packed = tmp_path / f"{mesh.stem}-{profile}.uts"
-    run = uc.run_uts(["pack", str(mesh), "-o", str(packed), "--lmax", repr(lmax), "--profile", profile])
+    run = uc.run_uts(["pack", str(mesh), "-o", str(packed), "--lmax", repr(lmax), "--profile", profile, *extra])
     assert run.returncode == 0, f"uts pack exit {run.returncode}: {run.stderr}"
     assert run.json is not None, f"uts pack --json printed no object: {run.stdout[:300]}"
     pj = tmp_path / "pack.json"
@@ -50,3 +50,9 @@ def test_procedural(procedural, tmp_path, name, lmax, profile):
 def test_shared_model(tmp_path, name, profile):
     src = shared_model(name)
     pack_and_check(src, lmax_for(src, SHARED_MODELS[name]), profile, tmp_path)
+
+
+def test_zstd_transport(procedural, tmp_path):
+    require_uts("pack", "--zstd")
+    rep = pack_and_check(procedural["torus"], 0.08, "compact", tmp_path, ("--zstd", "3"))
+    assert rep["figures"].get("transport") == "zstd"

@@ -19,9 +19,13 @@ import pytest
 
 import crosscheck_render as cr
 import uts_common as uc
-from conftest import failed_checks, require_uts, run_script, shared_model
+from conftest import failed_checks, require_uts, run_script, shared_model, write_mesh
 
 WIDTH, HEIGHT, FOV_DEG = 256, 192, 40.0
+#: Regression limits for ``paper`` on meshes packed for the view (measured
+#: here: no holes, spills 0.5-0.9 % of covered pixels at 256 x 192, median
+#: depth error 0.2-0.3 pixel footprints).
+PAPER_MAX_HOLES, PAPER_MAX_SPILLS, PAPER_MAX_DEPTH_PX = 0.001, 0.02, 0.5
 
 
 def test_embree_reference_matches_analytic_sphere():
@@ -74,8 +78,10 @@ def render_check(src: Path, tmp_path: Path, tag: str) -> dict:
     run = uc.run_uts(["pack", str(sub), "-o", str(packed), "--lmax", repr(lmax)])
     assert run.returncode == 0, run.stderr
     vec = (lambda x: ",".join(repr(float(c)) for c in x))
-    rc, rep = run_script("crosscheck_render.py", packed, "--eye", vec(eye), "--look-at", vec(look),
-                         "--up", "0,1,0", "--width", WIDTH, "--height", HEIGHT, "--fov", FOV_DEG)
+    rc, rep = run_script("crosscheck_render.py", packed, f"--eye={vec(eye)}", f"--look-at={vec(look)}",
+                         "--up=0,1,0", "--width", WIDTH, "--height", HEIGHT, "--fov", FOV_DEG,
+                         "--paper-max-holes-share", PAPER_MAX_HOLES, "--paper-max-spills-share", PAPER_MAX_SPILLS,
+                         "--paper-max-depth-px", PAPER_MAX_DEPTH_PX)
     out = os.environ.get("UTS_CROSSCHECK_OUT")
     if out:
         Path(out).mkdir(parents=True, exist_ok=True)
@@ -93,3 +99,33 @@ def test_procedural(procedural, tmp_path, name):
 @pytest.mark.parametrize("name", ["spot.obj", "stanford-bunny.obj"])
 def test_shared_model(tmp_path, name):
     render_check(shared_model(name), tmp_path, Path(name).stem)
+
+
+def test_reference_with_a_hole_is_caught(procedural, tmp_path):
+    """Embree given the decoded mesh minus the patch facing the camera (it
+    sees the far inside through the hole) and then minus the far patch too
+    (it sees nothing there): uts's renders of the full file must be caught
+    as depth outliers, then as interior spills."""
+    require_uts("pack", "--json")
+    require_uts("unpack", "-o")
+    require_uts("render", "--method", "--depth", "--json")
+    src = procedural["icosphere"]
+    packed, decoded = tmp_path / "ico.uts", tmp_path / "decoded.ply"
+    assert uc.run_uts(["pack", str(src), "-o", str(packed), "--lmax", "0.7"]).returncode == 0
+    assert uc.run_uts(["unpack", str(packed), "-o", str(decoded)], want_json=False).returncode == 0
+    v, f = uc.load_mesh(decoded)
+    c = uc.as_f32(v)[f].mean(axis=1)
+    facing = c[:, 2] / np.linalg.norm(c, axis=1) > 0.8  # the triangles nearest the camera
+    assert facing.any()
+    holed = write_mesh(tmp_path / "holed.ply", v, f[~facing])
+    cam = ("--eye=0,0,4", "--look-at=0,0,0", "--up=0,1,0", "--width", 128, "--height", 96)
+    rc, rep = run_script("crosscheck_render.py", packed, "--mesh", decoded, *cam, "--methods", "exact")
+    assert rc == 0, failed_checks(rep)
+    rc, rep = run_script("crosscheck_render.py", packed, "--mesh", holed, *cam, "--methods", "exact",
+                         "--no-uts-accuracy")
+    assert rc == 1 and "exact_depth_outliers_share" in rep["failed"], rep["failed"]
+    far = c[:, 2] / np.linalg.norm(c, axis=1) < -0.8
+    through = write_mesh(tmp_path / "through.ply", v, f[~facing & ~far])
+    rc, rep = run_script("crosscheck_render.py", packed, "--mesh", through, *cam, "--methods", "exact",
+                         "--no-uts-accuracy")
+    assert rc == 1 and "exact_interior_spills" in rep["failed"], rep["failed"]

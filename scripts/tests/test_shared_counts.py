@@ -4,7 +4,8 @@ reader, index arithmetic) for every shared model and procedural mesh.
 Compared: triangle count, vertex count (the file's positions or the welded
 count, whichever uts reports as ``vertices``; the welded/used count exactly
 where uts reports it), boundary and non-manifold edges, components, Euler
-characteristic and closedness after exact welding by position.
+characteristic, closedness and boundary loops (where uts finds them
+unambiguous) after exact welding by position.
 """
 
 from __future__ import annotations
@@ -68,6 +69,9 @@ def compare_info(path):
             problems.append(f"{keys[0]}: missing from uts info --json (keys: {sorted(j)})")
         elif val != ours:
             problems.append(f"{keys[0]}: uts {val}, independent {ours}")
+    loops = first(j, "boundary_loops")
+    if loops is not None and not first(j, "boundary_loops_ambiguous") and loops != topo.boundary_loops:
+        problems.append(f"boundary_loops: uts {loops}, independent {topo.boundary_loops}")
     assert not problems, f"{path.name}: " + "; ".join(problems)
 
 

@@ -231,9 +231,10 @@ pub fn build_strips(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<I
                     StripEdge::CA => [StripEdge::BC, StripEdge::CA],
                     StripEdge::BC => [StripEdge::CA, StripEdge::BC],
                 };
-                // Candidates in alternation order; one that can go on
-                // (lookahead of one triangle) beats one that ends the strip.
-                let mut pick: Option<(StripEdge, u32, u32, bool)> = None;
+                // Candidates in alternation order, ranked by how many ways
+                // they go on: one way (the strip hugs the covered region, so
+                // blocks grow compact) before two, before none (a dead end).
+                let mut pick: Option<(StripEdge, u32, u32, u8)> = None;
                 for e in order {
                     let (u, v) = match e {
                         StripEdge::BC => (cur[1], cur[2]),
@@ -242,11 +243,12 @@ pub fn build_strips(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<I
                     if let Some((n, x)) = across(mesh, edges, &visited, cur_t, u, v) {
                         let nt = next_triangle(&cur, e, x);
                         visited[n as usize] = true;
-                        let onward = across(mesh, edges, &visited, n as usize, nt[1], nt[2]).is_some()
-                            || across(mesh, edges, &visited, n as usize, nt[2], nt[0]).is_some();
+                        let ways = across(mesh, edges, &visited, n as usize, nt[1], nt[2]).is_some() as u8
+                            + across(mesh, edges, &visited, n as usize, nt[2], nt[0]).is_some() as u8;
                         visited[n as usize] = false;
-                        if pick.is_none() || (onward && !pick.is_some_and(|p| p.3)) {
-                            pick = Some((e, n, x, onward));
+                        let rank = [2u8, 0, 1][ways as usize];
+                        if pick.is_none_or(|p| rank < p.3) {
+                            pick = Some((e, n, x, rank));
                         }
                     }
                 }

@@ -79,20 +79,40 @@ fn shared_vertices_decode_bit_identically_so_closed_meshes_stay_closed() {
 }
 
 #[test]
-fn error_bound_does_not_grow_with_strip_length() {
-    // One long strip along a 2000 x 1 grid: error stays <= dl/2 at its end.
-    let m = procedural::grid(2000, 1, 0.001);
-    for p in [Profile::Paper, Profile::Compact] {
-        let opts = PackOptions::new(0.0015).with_profile(p).with_block_triangles(65535);
-        let bytes = pack(&m, &opts);
-        let r = BlockReader::open(Cursor::new(&bytes)).unwrap();
-        let lattice = r.header().lattice;
-        let blocks: Vec<_> = r.map(Result::unwrap).collect();
+fn one_long_strip_decodes_exactly_to_its_end() {
+    // A 60000-triangle zig-zag strip along x with wobbling y/z: offsets are
+    // exact integer differences, so the last vertex is as exact as the first.
+    use uts_format::header::{Header, Transport};
+    use uts_format::{Encoder, Lattice, LatticeStrip, StripEdge, StripStep};
+    for profile in [Profile::Paper, Profile::Compact] {
+        let header = Header {
+            profile,
+            transport: Transport::Raw,
+            lattice: Lattice { origin_m: [0.0; 3], dl_m: 1e-3 },
+            n_vertex: 21,
+            paper_offset_bits: if profile == Profile::Paper { 6 } else { 0 },
+            max_block_triangles: 65535,
+            lmax_m: 0.025,
+            m: 25.0,
+            l_ts_m: 1000.0,
+            view: None,
+        };
+        let p = |i: i32| [10 * (i / 2) + 5 * (i % 2), 20 * (i % 2) + (i * 7) % 3, 100 + (i * 13) % 5];
+        let strip = LatticeStrip {
+            base: [p(0), p(1), p(2)],
+            steps: (3..60002)
+                .map(|i| StripStep { edge: if i % 2 == 1 { StripEdge::BC } else { StripEdge::CA }, vertex: p(i) })
+                .collect(),
+        };
+        let want = strip.triangles();
+        let mut enc = Encoder::new(Vec::new(), header, 0).unwrap();
+        enc.write_strip(&strip).unwrap();
+        let (bytes, summary) = enc.finish().unwrap();
+        assert_eq!(summary.totals.escapes, 0);
+        let blocks: Vec<_> = BlockReader::open(Cursor::new(&bytes)).unwrap().map(Result::unwrap).collect();
         assert_eq!(blocks.len(), 1);
-        assert!(blocks[0].stats.strips <= 2, "strips {}", blocks[0].stats.strips);
-        let tris: Vec<_> = blocks.iter().flat_map(|b| b.triangles.clone()).collect();
-        let rep = measure_decoded_error(&m, &lattice, &tris).unwrap();
-        assert!(rep.max_error_lsb <= 0.5 + 1e-3);
+        assert_eq!(blocks[0].stats.strips, 1);
+        assert_eq!(blocks[0].triangles, want, "{profile:?}");
     }
 }
 

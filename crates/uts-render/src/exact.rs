@@ -23,7 +23,7 @@ use uts_format::LatticeTriangle;
 use crate::counters::Counters;
 use crate::framebuffer::{depth_key_f64, pack, FrameBuffer};
 use crate::options::FaceCulling;
-use crate::transform::{LatticeView, VertexFx};
+use crate::transform::{ceil_div, LatticeView, VertexFx};
 use crate::triangle::prepare;
 
 const SUB: i64 = 256;
@@ -32,8 +32,9 @@ const GUARD: i64 = 1 << 30;
 #[inline(always)]
 fn project(view: &LatticeView, v: &VertexFx) -> (i64, i64) {
     // 256 u = 128 (2 z' + W e') / e'
-    let x = ((2 * v.z + view.width * v.e) << 7).div_euclid(v.e);
-    let y = ((2 * v.y + view.height * v.e) << 7).div_euclid(v.e);
+    // floor(a / e) = -ceil(-a / e), exact (transform::ceil_div).
+    let x = -ceil_div(-((2 * v.z + view.width * v.e) << 7), v.e);
+    let y = -ceil_div(-((2 * v.y + view.height * v.e) << 7), v.e);
     (x, y)
 }
 

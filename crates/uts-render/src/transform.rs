@@ -205,20 +205,32 @@ impl LatticeView {
         })
     }
 
+    /// `q - h` of a vertex in lattice steps with `DEPTH_FRAC_BITS` fraction
+    /// bits (3 subtractions and shifts), as in [`VertexFx::r`].
+    #[inline(always)]
+    pub fn relative(&self, q: &LatticePoint) -> [i64; 3] {
+        [
+            ((q[0] as i64 - self.h_i[0]) << DEPTH_FRAC_BITS) - self.h_frac_fx[0],
+            ((q[1] as i64 - self.h_i[1]) << DEPTH_FRAC_BITS) - self.h_frac_fx[1],
+            ((q[2] as i64 - self.h_i[2]) << DEPTH_FRAC_BITS) - self.h_frac_fx[2],
+        ]
+    }
+
     /// Stage 1 for one vertex: `z'`, `y'`, `e'` and `q - h` (9 mul, 12 add).
     #[inline(always)]
     pub fn vertex(&self, q: &LatticePoint) -> VertexFx {
-        let d = [
-            q[0] as i64 - self.h_i[0],
-            q[1] as i64 - self.h_i[1],
-            q[2] as i64 - self.h_i[2],
-        ];
-        let dot = |a: &[i64; 3]| a[0] * d[0] + a[1] * d[1] + a[2] * d[2];
+        let d0 = q[0] as i64 - self.h_i[0];
+        let d1 = q[1] as i64 - self.h_i[1];
+        let d2 = q[2] as i64 - self.h_i[2];
         VertexFx {
-            z: dot(&self.a_z) + self.b_z,
-            y: dot(&self.a_y) + self.b_y,
-            e: dot(&self.a_e) + self.b_e,
-            r: [0, 1, 2].map(|a| (d[a] << DEPTH_FRAC_BITS) - self.h_frac_fx[a]),
+            z: self.a_z[0] * d0 + self.a_z[1] * d1 + self.a_z[2] * d2 + self.b_z,
+            y: self.a_y[0] * d0 + self.a_y[1] * d1 + self.a_y[2] * d2 + self.b_y,
+            e: self.a_e[0] * d0 + self.a_e[1] * d1 + self.a_e[2] * d2 + self.b_e,
+            r: [
+                (d0 << DEPTH_FRAC_BITS) - self.h_frac_fx[0],
+                (d1 << DEPTH_FRAC_BITS) - self.h_frac_fx[1],
+                (d2 << DEPTH_FRAC_BITS) - self.h_frac_fx[2],
+            ],
         }
     }
 
@@ -250,23 +262,28 @@ pub fn ceil_div_int(a: i64, b: i64) -> i64 {
 /// `ceil(a / b)` for `b > 0` and `|a| < 2^61`, exactly (the same integer as
 /// [`ceil_div_int`], property-tested): the quotient is estimated with one
 /// `f64` division (pipelined on a CPU, where a 64-bit integer division is
-/// not) and corrected with integer multiplies to the smallest `q` with
-/// `q b >= a`. Estimates beyond `2^40` (vertices far off-screen) take the
-/// integer division.
+/// not), truncated, and corrected with integer multiplies to the smallest
+/// `q` with `q b >= a` (the estimate is within 2 of it). Estimates beyond
+/// `2^40` (vertices far off-screen) take the integer division.
 #[inline(always)]
 pub fn ceil_div(a: i64, b: i64) -> i64 {
-    let est = (a as f64 / b as f64).ceil();
+    let est = a as f64 / b as f64;
     if est.abs() > (1u64 << 40) as f64 {
         return ceil_div_int(a, b);
     }
-    let q = est as i64;
+    let mut q = est as i64;
     if q * b < a {
-        q + 1
+        q += 1;
+        if q * b < a {
+            q += 1;
+        }
     } else if (q - 1) * b >= a {
-        q - 1
-    } else {
-        q
+        q -= 1;
+        if (q - 1) * b >= a {
+            q -= 1;
+        }
     }
+    q
 }
 
 /// Squared distance `|q - h|^2` of formula (10) from a vertex's `r`, in the

@@ -1,8 +1,9 @@
 //! Per-triangle set-up shared by the `paper` and `exact` methods: the scene
-//! range check, stage 1 for the three vertices (transform.rs), near-plane
-//! rejection, the plane normal as an integer cross product of lattice edges
-//! (method.md §6 stage 3: "the normal n is the triangle's plane normal"), the
-//! optional back-face test `n . (V1 - h) >= 0`, and the normal's payload code.
+//! range check; the plane normal as an integer cross product of lattice
+//! edges (method.md §6 stage 3: "the normal n is the triangle's plane
+//! normal") and the optional back-face test `n . (V1 - h) >= 0`, both before
+//! stage 1 so that faces turned away skip it; stage 1 for the three vertices
+//! (transform.rs); near-plane rejection; and the normal's payload code.
 
 use uts_format::LatticeTriangle;
 
@@ -27,9 +28,18 @@ pub struct Prepared {
 /// of two when needed so every component is below `2^40`.
 #[inline]
 pub fn plane_normal(t: &LatticeTriangle) -> [i64; 3] {
-    let d = |a: usize, b: usize| [0, 1, 2].map(|k| t[b][k] as i64 - t[a][k] as i64);
-    let (u, w) = (d(0, 1), d(0, 2));
-    let small = u.iter().chain(w.iter()).all(|x| x.abs() < 1 << 19);
+    let u = [
+        t[1][0] as i64 - t[0][0] as i64,
+        t[1][1] as i64 - t[0][1] as i64,
+        t[1][2] as i64 - t[0][2] as i64,
+    ];
+    let w = [
+        t[2][0] as i64 - t[0][0] as i64,
+        t[2][1] as i64 - t[0][1] as i64,
+        t[2][2] as i64 - t[0][2] as i64,
+    ];
+    let small =
+        (u[0].abs() | u[1].abs() | u[2].abs() | w[0].abs() | w[1].abs() | w[2].abs()) < 1 << 19;
     if small {
         [
             u[1] * w[2] - u[2] * w[1],
@@ -62,24 +72,26 @@ pub fn prepare(
         c.out_of_range += 1;
         return None;
     }
-    let v = [view.vertex(&t[0]), view.vertex(&t[1]), view.vertex(&t[2])];
-    if v[0].e <= view.e_near || v[1].e <= view.e_near || v[2].e <= view.e_near {
-        c.near_culled += 1;
-        return None;
-    }
+    // The back-face test needs only the normal and `V1 - h`: it runs before
+    // the stage-1 multiplies, which half of a closed mesh then skips.
     let n = plane_normal(t);
     if n == [0, 0, 0] {
         c.degenerate += 1;
         return None;
     }
     if culling == FaceCulling::Back {
-        let r = &v[0].r;
+        let r = view.relative(&t[0]);
         let s =
             n[0] as i128 * r[0] as i128 + n[1] as i128 * r[1] as i128 + n[2] as i128 * r[2] as i128;
         if s >= 0 {
             c.back_culled += 1;
             return None;
         }
+    }
+    let v = [view.vertex(&t[0]), view.vertex(&t[1]), view.vertex(&t[2])];
+    if v[0].e <= view.e_near || v[1].e <= view.e_near || v[2].e <= view.e_near {
+        c.near_culled += 1;
+        return None;
     }
     Some(Prepared {
         v,

@@ -409,3 +409,63 @@ mod tests {
         assert_eq!(plan.stretch, 1.0);
     }
 }
+
+#[cfg(test)]
+mod bound_tests {
+    use crate::{subdivide, Scheme, SubdivOptions};
+    use uts_mesh::procedural;
+
+    #[test]
+    fn every_edge_is_within_lmax_on_procedural_meshes() {
+        for scheme in [Scheme::Linear, Scheme::Arc, Scheme::Pn, Scheme::PnAen, Scheme::Phong] {
+            for (name, m, l) in [
+                ("ico", procedural::icosahedron(), 0.11),
+                ("torus", procedural::torus(1.0, 0.3, 12, 6), 0.05),
+                ("uv", procedural::uv_sphere(1.0, 12, 6), 0.08),
+                ("cube", procedural::cube_split_normals(), 0.13),
+            ] {
+                let r = subdivide(&m, &SubdivOptions::new(l).with_scheme(scheme), None).unwrap();
+                assert!(
+                    r.report.output.longest_edge_m <= l,
+                    "{scheme} {name}: {} > {l} ({} fixups, {} tris)",
+                    r.report.output.longest_edge_m,
+                    r.report.fixup_points,
+                    r.report.output_triangles
+                );
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod spot_debug {
+    use crate::{subdivide, Scheme, SubdivOptions};
+    use glam::Vec3;
+    use uts_mesh::Mesh;
+
+    #[test]
+    fn dbg_spot() {
+        let text = std::fs::read_to_string("/work/shared/data/spot.obj").unwrap();
+        let mut pos = Vec::new();
+        let mut tris = Vec::new();
+        for l in text.lines() {
+            let w: Vec<&str> = l.split_whitespace().collect();
+            if w.first() == Some(&"v") {
+                pos.push(Vec3::new(w[1].parse().unwrap(), w[2].parse().unwrap(), w[3].parse().unwrap()));
+            } else if w.first() == Some(&"f") {
+                let ids: Vec<u32> = w[1..].iter().map(|s| s.split('/').next().unwrap().parse::<u32>().unwrap() - 1).collect();
+                tris.push([ids[0], ids[1], ids[2]]);
+            }
+        }
+        let full = Mesh::new(pos, tris);
+        for t in 0..64 {
+            let mut m = full.clone();
+            m.triangles = vec![full.triangles[t]];
+            let r = subdivide(&m, &SubdivOptions::new(0.002588).with_scheme(Scheme::Linear), None).unwrap();
+            if r.report.output.longest_edge_m > 0.002588 {
+                let [a, b, c] = m.corners(0);
+                panic!("tri {t}: {} fixups {} tris {} corners {a} {b} {c}", r.report.output.longest_edge_m, r.report.fixup_points, r.report.output_triangles);
+            }
+        }
+    }
+}

@@ -39,17 +39,10 @@ pub const MIN_SEPARATION: f64 = 0.6;
 /// Least distance between two refinement points of one round, in lattice
 /// spacings.
 pub const REFINE_SEPARATION: f64 = 0.7;
-/// Anchor the lattice on the base ring when its spacing is at least this share of `h`.
-pub const ANCHOR_MIN: f64 = 0.75;
-/// Least distance of a lattice point from the two other sides, in spacings.
-pub const MARGIN: f64 = 0.5;
-/// ... and at most this share of `h` (the ring spacing never exceeds the
-/// target, which is `h / 0.93`).
-pub const ANCHOR_MAX: f64 = 1.075;
 /// Rounds of midpoint insertion for edges the curved map stretched.
-pub const MAX_FIXUP_ROUNDS: usize = 40;
+pub const MAX_FIXUP_ROUNDS: usize = 200;
 /// Rounds that insert circumcentres before plain edge midpoints take over.
-pub const CIRCUMCENTRE_ROUNDS: usize = 6;
+pub const CIRCUMCENTRE_ROUNDS: usize = 200;
 
 /// A triangle laid flat, in target-length units.
 #[derive(Clone, Copy, Debug)]
@@ -156,62 +149,7 @@ fn lattice_inset(flat: &Flat, h: f64, d: f64, mut f: impl FnMut(DVec2)) {
 /// at the apex of the equilateral triangle standing on it, dropped near the
 /// other sides and where two sides' layers meet), then the lattice inside
 /// it (dropped near layer points).
-pub fn interior_points(flat: &Flat, counts: [u32; 3], h: f64, f: impl FnMut(DVec2)) {
-    if std::env::var_os("UTS_OLD").is_some() {
-        interior_points_layer(flat, counts, h, f)
-    } else {
-        interior_points_anchored(flat, counts, h, f)
-    }
-}
-
-/// The lattice anchored on the longest side's ring points.
-pub fn interior_points_anchored(flat: &Flat, counts: [u32; 3], h: f64, mut f: impl FnMut(DVec2)) {
-    if is_degenerate(flat) || !(h > 0.0) {
-        return;
-    }
-    let q = flat.q;
-    let lens = [0, 1, 2].map(|k| (q[(k + 1) % 3] - q[k]).length());
-    let k = (0..3).max_by(|&i, &j| lens[i].total_cmp(&lens[j]).then(j.cmp(&i))).unwrap_or(0);
-    let (b0, apex) = (q[k], q[(k + 2) % 3]);
-    let u = (q[(k + 1) % 3] - b0) / lens[k];
-    let v = DVec2::new(-u.y, u.x);
-    let s_base = lens[k] / counts[k].max(1) as f64;
-    let sp = if s_base >= ANCHOR_MIN * h && s_base <= ANCHOR_MAX * h { s_base } else { h };
-    let height = (apex - b0).dot(v);
-    let ax = (apex - b0).dot(u);
-    let dy = 0.866_025_403_784_438_6 * sp;
-    let margin = MARGIN * sp;
-    // Inward normals of the two other sides, to keep points off them.
-    let n_side = |a: DVec2, c: DVec2| {
-        let e = (c - a).normalize();
-        (a, DVec2::new(-e.y, e.x))
-    };
-    let s1 = n_side(q[(k + 1) % 3], q[(k + 2) % 3]);
-    let s2 = n_side(q[(k + 2) % 3], q[k]);
-    let mut j = 1;
-    loop {
-        let y = j as f64 * dy;
-        if y > height - margin {
-            break;
-        }
-        let f_row = y / height;
-        let xl = ax * f_row;
-        let xr = lens[k] + (ax - lens[k]) * f_row;
-        let shift = if j % 2 == 1 { 0.5 * sp } else { 0.0 };
-        let i0 = ((xl - shift) / sp).floor() as i64;
-        let i1 = ((xr - shift) / sp).ceil() as i64;
-        for i in i0..=i1 {
-            let p = b0 + u * (shift + i as f64 * sp) + v * y;
-            if (p - s1.0).dot(s1.1) >= margin && (p - s2.0).dot(s2.1) >= margin {
-                f(p);
-            }
-        }
-        j += 1;
-    }
-}
-
-/// Layer plus inset lattice.
-pub fn interior_points_layer(flat: &Flat, counts: [u32; 3], h: f64, mut f: impl FnMut(DVec2)) {
+pub fn interior_points(flat: &Flat, counts: [u32; 3], h: f64, mut f: impl FnMut(DVec2)) {
     if is_degenerate(flat) || !(h > 0.0) {
         return;
     }
@@ -291,7 +229,73 @@ pub fn lattice_count(flat: &Flat, counts: [u32; 3], h: f64) -> usize {
 pub fn predicted_triangles(flat: &Flat, counts: [u32; 3], h: f64) -> u64 {
     let b: u64 = counts.iter().map(|&c| c as u64).sum();
     let i = if is_degenerate(flat) { 0 } else { lattice_count(flat, counts, h) as u64 };
-    b + 2 * i - 2
+    let lattice = b + 2 * i - 2;
+    match uniform_level(counts) {
+        Some(n) if (n as u64) * (n as u64) < lattice && !is_degenerate(flat) => n as u64 * n as u64,
+        _ => lattice,
+    }
+}
+
+fn predicted_triangles_lattice(flat: &Flat, counts: [u32; 3], h: f64) -> u64 {
+    let b: u64 = counts.iter().map(|&c| c as u64).sum();
+    b + 2 * lattice_count(flat, counts, h) as u64 - 2
+}
+
+/// The level `n` of the uniform grid when all three counts are `n >= 2`.
+fn uniform_level(counts: [u32; 3]) -> Option<u32> {
+    (counts[0] == counts[1] && counts[1] == counts[2] && counts[0] >= 2).then_some(counts[0])
+}
+
+/// The uniform barycentric grid of level `n` (`n^2` congruent triangles),
+/// when all three counts are `n`: optimal for near-equilateral triangles.
+/// Returns false (leaving `out` to be refilled) when a mapped edge is
+/// longer than the target.
+fn uniform_grid(
+    n: u32,
+    ring_p: &[DVec3],
+    eval: &dyn Fn([f64; 3]) -> DVec3,
+    target_m: f64,
+    out: &mut Tess,
+) -> bool {
+    let b = 3 * n;
+    let id = |i: u32, j: u32| -> u32 {
+        if j == 0 {
+            i
+        } else if i + j == n {
+            n + j
+        } else if i == 0 {
+            2 * n + (n - j)
+        } else {
+            // Interior rows j = 1..n-2 hold i = 1..n-j-1.
+            let before: u32 = (1..j).map(|r| n - r - 1).sum();
+            b + before + (i - 1)
+        }
+    };
+    for j in 1..n {
+        for i in 1..(n - j) {
+            let bc = [(n - i - j) as f64 / n as f64, i as f64 / n as f64, j as f64 / n as f64];
+            out.interior.push(bc);
+            out.interior_p.push(eval(bc));
+        }
+    }
+    let pos = |k: u32, out: &Tess| {
+        if k < b {
+            ring_p[k as usize]
+        } else {
+            out.interior_p[(k - b) as usize]
+        }
+    };
+    for j in 0..n {
+        for i in 0..(n - j) {
+            out.triangles.push([id(i, j), id(i + 1, j), id(i, j + 1)]);
+            if i + j + 1 < n {
+                out.triangles.push([id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+    }
+    out.triangles.iter().all(|t| {
+        (0..3).all(|k| pos(t[k], out).distance(pos(t[(k + 1) % 3], out)) <= target_m)
+    })
 }
 
 fn is_degenerate(flat: &Flat) -> bool {
@@ -345,6 +349,18 @@ pub fn tessellate(
     if b == 3 && !is_degenerate(flat) && lattice_count(flat, counts, h) == 0 {
         out.triangles.push([0, 1, 2]);
         return;
+    }
+    if let Some(n) = uniform_level(counts) {
+        if !is_degenerate(flat)
+            && (n as u64 * n as u64) < predicted_triangles_lattice(flat, counts, h)
+        {
+            if uniform_grid(n, ring_p, eval, target_m, out) {
+                return;
+            }
+            out.interior.clear();
+            out.interior_p.clear();
+            out.triangles.clear();
+        }
     }
     if is_degenerate(flat) || !delaunay(flat, counts, h, ring_p, eval, target_m, out) {
         out.interior.clear();
@@ -501,7 +517,8 @@ fn delaunay(
                 continue;
             }
             let before = cdt.num_vertices();
-            if cdt.insert(Point2::new(m.x, m.y)).is_err() || cdt.num_vertices() == before {
+            let r = cdt.insert(Point2::new(m.x, m.y));
+            if r.is_err() || cdt.num_vertices() == before {
                 continue;
             }
             placed.push(m);

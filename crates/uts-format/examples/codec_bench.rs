@@ -1,0 +1,107 @@
+//! Encode/decode throughput of the packed format, one core, for the paper
+//! and compact profiles and compact over zstd: the reproducible command
+//! behind `scripts/bench_pack_compare.py`.
+//!
+//! ```text
+//! cargo run --release -p uts-format --example codec_bench -- MESH.ply LMAX_M [M] [REPS]
+//! ```
+//!
+//! `MESH.ply` must be binary little-endian with `float x y z` vertices and
+//! `list uchar uint|int` faces (what `uts subdivide` writes). Prints one JSON
+//! object per line: triangles, bytes, bits per triangle, encode and decode
+//! seconds (best of REPS), triangles per second, decoded bytes per second
+//! (36 bytes per decoded lattice triangle), measured max error.
+
+use std::io::Cursor;
+use std::time::Instant;
+
+use glam::Vec3;
+use uts_format::pack::{measure_decoded_error, pack_mesh, PackOptions};
+use uts_format::{BlockReader, Profile};
+use uts_mesh::Mesh;
+
+fn read_ply(path: &str) -> Mesh {
+    let bytes = std::fs::read(path).expect("readable PLY");
+    let end = bytes.windows(11).position(|w| w == b"end_header\n").expect("PLY header") + 11;
+    let head = std::str::from_utf8(&bytes[..end]).expect("ASCII header");
+    assert!(head.contains("binary_little_endian"), "binary little-endian PLY only");
+    let count = |el: &str| -> usize {
+        head.lines()
+            .find_map(|l| l.strip_prefix(&format!("element {el} ")))
+            .and_then(|n| n.trim().parse().ok())
+            .expect("element count")
+    };
+    let (nv, nf) = (count("vertex"), count("face"));
+    let mut at = end;
+    let f = |b: &[u8], o: usize| f32::from_le_bytes(b[o..o + 4].try_into().unwrap());
+    let positions: Vec<Vec3> = (0..nv)
+        .map(|i| {
+            let o = at + 12 * i;
+            Vec3::new(f(&bytes, o), f(&bytes, o + 4), f(&bytes, o + 8))
+        })
+        .collect();
+    at += 12 * nv;
+    let mut triangles = Vec::with_capacity(nf);
+    for _ in 0..nf {
+        assert_eq!(bytes[at], 3, "triangles only");
+        let u = |o: usize| u32::from_le_bytes(bytes[o..o + 4].try_into().unwrap());
+        triangles.push([u(at + 1), u(at + 5), u(at + 9)]);
+        at += 13;
+    }
+    Mesh::new(positions, triangles)
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    if a.len() < 3 {
+        eprintln!("usage: codec_bench MESH.ply LMAX_M [M] [REPS]");
+        std::process::exit(2);
+    }
+    let mesh = read_ply(&a[1]);
+    let lmax: f64 = a[2].parse().expect("LMAX_M");
+    let m: f64 = a.get(3).map_or(25.0, |s| s.parse().expect("M"));
+    let reps: usize = a.get(4).map_or(3, |s| s.parse().expect("REPS"));
+    let cases = [
+        ("paper", PackOptions::new(lmax).with_profile(Profile::Paper).with_m(m)),
+        ("compact", PackOptions::new(lmax).with_profile(Profile::Compact).with_m(m)),
+        ("compact+zstd19", PackOptions::new(lmax).with_profile(Profile::Compact).with_m(m).with_zstd(19)),
+    ];
+    for (name, opts) in cases {
+        let mut enc_s = f64::INFINITY;
+        let mut bytes = Vec::new();
+        let mut header = None;
+        for _ in 0..reps.min(2) {
+            let t = Instant::now();
+            let (b, h, _) = pack_mesh(&mesh, &opts, Vec::new()).expect("packs");
+            enc_s = enc_s.min(t.elapsed().as_secs_f64());
+            bytes = b;
+            header = Some(h);
+        }
+        let mut dec_s = f64::INFINITY;
+        let mut count = 0usize;
+        for _ in 0..reps {
+            let t = Instant::now();
+            let mut n = 0usize;
+            for b in BlockReader::open(Cursor::new(&bytes)).expect("opens") {
+                n += b.expect("decodes").triangles.len();
+            }
+            dec_s = dec_s.min(t.elapsed().as_secs_f64());
+            count = n;
+        }
+        let tris = BlockReader::open(Cursor::new(&bytes)).unwrap().read_all_triangles().unwrap();
+        let err = measure_decoded_error(&mesh, &header.expect("packed").lattice, &tris).expect("exact");
+        let t = count as f64;
+        println!(
+            "{{\"case\": \"{name}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
+            bytes.len(),
+            bytes.len() as f64 * 8.0 / t,
+            enc_s,
+            dec_s,
+            t / enc_s,
+            t / dec_s,
+            t * 36.0 / dec_s,
+            err.max_error_m,
+            err.max_error_lsb
+        );
+    }
+}

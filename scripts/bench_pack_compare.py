@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""Encode/decode throughput and size of the packed UTS format (paper,
+compact, compact + zstd) beside Draco and meshoptimizer decoders, in the
+same run, on the same machine, one core each.
+
+Usage:
+  scripts/bench_pack_compare.py MESH.ply [MESH.ply ...] --lmax METRES [--m 25] [--reps 3] [--json OUT.json]
+
+MESH.ply: binary PLY from `uts subdivide` (e.g. the bunny at Lmax = diagonal/1000).
+The uts side runs `cargo run --release -p uts-format --example codec_bench`.
+Ratios are against Draco 14-bit decode measured in the same run.
+"""
+
+import argparse
+import json
+import os
+import platform
+import subprocess
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from pack_baselines import draco, meshopt, read_ply  # noqa: E402
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def uts_cases(mesh, lmax, m, reps):
+    cmd = ["cargo", "run", "--quiet", "--release", "-p", "uts-format", "--example", "codec_bench", "--",
+           mesh, str(lmax), str(m), str(reps)]
+    out = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True).stdout
+    return [json.loads(l) for l in out.splitlines() if l.startswith("{")]
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("meshes", nargs="+")
+    ap.add_argument("--lmax", type=float, required=True, help="Lmax of the subdivided meshes, metres")
+    ap.add_argument("--m", type=float, default=25.0)
+    ap.add_argument("--reps", type=int, default=3)
+    ap.add_argument("--json", help="write all results here")
+    a = ap.parse_args()
+    results = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cpus",
+               "runs": []}
+    for mesh in a.meshes:
+        pts, faces = read_ply(mesh)
+        rows = []
+        for c in uts_cases(mesh, a.lmax, a.m, a.reps):
+            rows.append({"codec": f"uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
+                         "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
+                         "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
+                         "max_error_m": c["max_error_m"]})
+        for bits in (11, 14, 16):
+            rows.append(draco(pts, faces, bits, a.reps))
+        rows.append(meshopt(pts, faces, 16, a.reps))
+        base = next(r for r in rows if r["codec"] == "draco 14-bit")
+        print(f"\n{os.path.basename(mesh)}: {len(faces)} triangles, Lmax {a.lmax} m, dl {a.lmax / a.m:.3e} m")
+        print(f"{'codec':<28} {'bits/tri':>9} {'max err m':>10} {'decode Mtri/s':>14} {'x draco14':>10}")
+        for r in rows:
+            r["decode_vs_draco14"] = r["decode_tri_per_s"] / base["decode_tri_per_s"]
+            print(f"{r['codec']:<28} {r['bits_per_triangle']:>9.3f} {r['max_error_m']:>10.3e} "
+                  f"{r['decode_tri_per_s'] / 1e6:>14.2f} {r['decode_vs_draco14']:>10.2f}")
+        results["runs"].append({"mesh": os.path.basename(mesh), "triangles": int(len(faces)), "lmax_m": a.lmax,
+                                "m": a.m, "rows": rows})
+    print(f"\nmachine: {results['machine']}")
+    if a.json:
+        with open(a.json, "w") as f:
+            json.dump(results, f, indent=1)
+
+
+if __name__ == "__main__":
+    main()
