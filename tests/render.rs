@@ -276,3 +276,61 @@ fn help_has_examples() {
     assert_eq!(code(&o), 0);
     assert!(stdout(&o).contains("Examples:"));
 }
+
+#[test]
+fn shared_models_render_with_exact_closed_inside_the_silhouette() {
+    let Some(data) =
+        support::test_data("shared_models_render_with_exact_closed_inside_the_silhouette")
+    else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["stanford-bunny.obj", "spot.obj"] {
+        let mesh = data.join(name);
+        let packed = dir.path().join(format!("{name}.uts"));
+        let o = uts(&[
+            "pack",
+            mesh.to_str().unwrap(),
+            "-o",
+            packed.to_str().unwrap(),
+        ]);
+        assert_eq!(code(&o), 0, "{name}: {}", stderr(&o));
+        for m in ["exact", "paper"] {
+            let out = dir.path().join(format!("{name}.{m}.png"));
+            let o = uts(&[
+                "render",
+                packed.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--method",
+                m,
+                "--width",
+                "320",
+                "--height",
+                "240",
+                "--against-reference",
+                "--json",
+            ]);
+            assert_eq!(code(&o), 0, "{name} {m}: {}", stderr(&o));
+            let j = json(&o);
+            let acc = &j["accuracy"];
+            eprintln!("{name} {m}: {acc}");
+            assert!(
+                acc["reference_covered"].as_u64().unwrap() > 1000,
+                "{name}: {acc}"
+            );
+            if m == "exact" {
+                assert_eq!(acc["interior_holes"], 0, "{name}: {acc}");
+                assert!(acc["hole_share"].as_f64().unwrap() < 0.01, "{name}: {acc}");
+            } else {
+                // The shared models are far coarser than a pixel here; the
+                // paper method relies on on-the-fly subdivision.
+                assert!(j["children"].as_u64().unwrap() > 0, "{name}: {j}");
+                assert!(
+                    acc["interior_hole_share"].as_f64().unwrap() < 0.01,
+                    "{name}: {acc}"
+                );
+            }
+        }
+    }
+}

@@ -22,9 +22,16 @@ use uts_mesh::Mesh;
 
 fn read_ply(path: &str) -> Mesh {
     let bytes = std::fs::read(path).expect("readable PLY");
-    let end = bytes.windows(11).position(|w| w == b"end_header\n").expect("PLY header") + 11;
+    let end = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .expect("PLY header")
+        + 11;
     let head = std::str::from_utf8(&bytes[..end]).expect("ASCII header");
-    assert!(head.contains("binary_little_endian"), "binary little-endian PLY only");
+    assert!(
+        head.contains("binary_little_endian"),
+        "binary little-endian PLY only"
+    );
     let count = |el: &str| -> usize {
         head.lines()
             .find_map(|l| l.strip_prefix(&format!("element {el} ")))
@@ -62,9 +69,25 @@ fn main() {
     let m: f64 = a.get(3).map_or(25.0, |s| s.parse().expect("M"));
     let reps: usize = a.get(4).map_or(3, |s| s.parse().expect("REPS"));
     let cases = [
-        ("paper", PackOptions::new(lmax).with_profile(Profile::Paper).with_m(m)),
-        ("compact", PackOptions::new(lmax).with_profile(Profile::Compact).with_m(m)),
-        ("compact+zstd19", PackOptions::new(lmax).with_profile(Profile::Compact).with_m(m).with_zstd(19)),
+        (
+            "paper",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Paper)
+                .with_m(m),
+        ),
+        (
+            "compact",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact)
+                .with_m(m),
+        ),
+        (
+            "compact+zstd19",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact)
+                .with_m(m)
+                .with_zstd(19),
+        ),
     ];
     for (name, opts) in cases {
         let mut enc_s = f64::INFINITY;
@@ -88,8 +111,12 @@ fn main() {
             dec_s = dec_s.min(t.elapsed().as_secs_f64());
             count = n;
         }
-        let tris = BlockReader::open(Cursor::new(&bytes)).unwrap().read_all_triangles().unwrap();
-        let err = measure_decoded_error(&mesh, &header.expect("packed").lattice, &tris).expect("exact");
+        let tris = BlockReader::open(Cursor::new(&bytes))
+            .unwrap()
+            .read_all_triangles()
+            .unwrap();
+        let err =
+            measure_decoded_error(&mesh, &header.expect("packed").lattice, &tris).expect("exact");
         let t = count as f64;
         println!(
             "{{\"case\": \"{name}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",

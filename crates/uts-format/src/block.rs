@@ -116,7 +116,12 @@ pub(crate) struct BlockContext {
 impl BlockContext {
     /// Checks that `v` lies in the block's bounding box.
     #[inline]
-    pub fn check_inside(&self, v: [i64; 3], bit: u64, field: &'static str) -> Result<LatticePoint, PayloadError> {
+    pub fn check_inside(
+        &self,
+        v: [i64; 3],
+        bit: u64,
+        field: &'static str,
+    ) -> Result<LatticePoint, PayloadError> {
         for k in 0..3 {
             if v[k] < self.bbox[0][k] as i64 || v[k] > self.bbox[1][k] as i64 {
                 return Err(PayloadError {
@@ -165,14 +170,21 @@ pub(crate) fn max_payload_bits(h: &Header, triangles: u32, w: &BlockWidths) -> u
 
 impl RecordHeader {
     /// Parses and range-checks the record header (the tag is byte 0).
-    pub(crate) fn parse(h: &Header, b: &[u8; BLOCK_HEADER_BYTES], block: u32, offset: u64) -> Result<RecordHeader, FormatError> {
-        let bad = |field: &'static str, at: usize, value: String, expected: String| FormatError::BadField {
-            structure: "block",
-            block: Some(block),
-            offset: offset + at as u64,
-            field,
-            value,
-            expected,
+    pub(crate) fn parse(
+        h: &Header,
+        b: &[u8; BLOCK_HEADER_BYTES],
+        block: u32,
+        offset: u64,
+    ) -> Result<RecordHeader, FormatError> {
+        let bad = |field: &'static str, at: usize, value: String, expected: String| {
+            FormatError::BadField {
+                structure: "block",
+                block: Some(block),
+                offset: offset + at as u64,
+                field,
+                value,
+                expected,
+            }
         };
         if b[1] != 0 {
             return Err(bad("reserved", 1, b[1].to_string(), "0".into()));
@@ -183,7 +195,10 @@ impl RecordHeader {
                 "triangle_count",
                 2,
                 triangle_count.to_string(),
-                format!("1..={} (the header's max_block_triangles)", h.max_block_triangles),
+                format!(
+                    "1..={} (the header's max_block_triangles)",
+                    h.max_block_triangles
+                ),
             ));
         }
         let payload_bytes = u32::from_le_bytes(b[4..8].try_into().expect("4 bytes"));
@@ -221,25 +236,53 @@ impl RecordHeader {
             index: b[43] as u32,
         };
         if widths.strip > 16 {
-            return Err(bad("w_strip", 40, widths.strip.to_string(), "0..=16".into()));
+            return Err(bad(
+                "w_strip",
+                40,
+                widths.strip.to_string(),
+                "0..=16".into(),
+            ));
         }
         match h.profile {
             Profile::Paper => {
                 if widths.base != 0 || widths.resid != 0 || widths.index != 0 {
-                    return Err(bad("widths", 41, format!("{widths:?}"), "w_base = w_resid = w_index = 0 in the paper profile".into()));
+                    return Err(bad(
+                        "widths",
+                        41,
+                        format!("{widths:?}"),
+                        "w_base = w_resid = w_index = 0 in the paper profile".into(),
+                    ));
                 }
             }
             Profile::Compact => {
-                let extent = (0..3).map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64).max().unwrap_or(0);
+                let extent = (0..3)
+                    .map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64)
+                    .max()
+                    .unwrap_or(0);
                 let want = bit_length(extent);
                 if widths.base != want {
-                    return Err(bad("w_base", 41, widths.base.to_string(), format!("{want} (bit length of the largest bbox extent)")));
+                    return Err(bad(
+                        "w_base",
+                        41,
+                        widths.base.to_string(),
+                        format!("{want} (bit length of the largest bbox extent)"),
+                    ));
                 }
                 if !(2..=31).contains(&widths.resid) {
-                    return Err(bad("w_resid", 42, widths.resid.to_string(), "2..=31".into()));
+                    return Err(bad(
+                        "w_resid",
+                        42,
+                        widths.resid.to_string(),
+                        "2..=31".into(),
+                    ));
                 }
                 if widths.index > MAX_INDEX_BITS {
-                    return Err(bad("w_index", 43, widths.index.to_string(), format!("0..={MAX_INDEX_BITS}")));
+                    return Err(bad(
+                        "w_index",
+                        43,
+                        widths.index.to_string(),
+                        format!("0..={MAX_INDEX_BITS}"),
+                    ));
                 }
             }
         }
@@ -267,7 +310,10 @@ impl RecordHeader {
 
 /// Encodes one block of strips (at most `max_block_triangles` triangles in
 /// all, every vertex inside `0 .. 2^n_vertex`) into its record bytes.
-pub fn encode_block(h: &Header, strips: &[LatticeStrip]) -> Result<(Vec<u8>, BlockStats), FormatError> {
+pub fn encode_block(
+    h: &Header,
+    strips: &[LatticeStrip],
+) -> Result<(Vec<u8>, BlockStats), FormatError> {
     let triangles: Vec<LatticeTriangle> = strips.iter().flat_map(|s| s.triangles()).collect();
     let count = triangles.len() as u32;
     if strips.is_empty() || count > h.max_block_triangles {
@@ -324,7 +370,12 @@ pub fn encode_block(h: &Header, strips: &[LatticeStrip]) -> Result<(Vec<u8>, Blo
         out.extend_from_slice(&a.to_le_bytes());
     }
     out.extend_from_slice(&cos_q.to_le_bytes());
-    out.extend_from_slice(&[widths.strip as u8, widths.base as u8, widths.resid as u8, widths.index as u8]);
+    out.extend_from_slice(&[
+        widths.strip as u8,
+        widths.base as u8,
+        widths.resid as u8,
+        widths.index as u8,
+    ]);
     let mut crc = Crc32::new();
     crc.update(&out);
     crc.update(&payload);
@@ -390,7 +441,12 @@ pub(crate) fn decode_block(
     // Padding: fewer than 8 bits left, all zero.
     let rest = r.remaining();
     let pad_bit = r.position();
-    if rest >= 8 || r.get(rest as u32).map_err(PayloadError::from).map_err(place)? != 0 {
+    if rest >= 8
+        || r.get(rest as u32)
+            .map_err(PayloadError::from)
+            .map_err(place)?
+            != 0
+    {
         return Err(place(PayloadError {
             bit: pad_bit,
             field: "padding",

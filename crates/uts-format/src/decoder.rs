@@ -27,11 +27,15 @@
 
 use std::io::{ErrorKind, Read};
 
-use crate::block::{decode_block, DecodedBlock, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK, TAG_END};
+use crate::block::{
+    decode_block, DecodedBlock, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK, TAG_END,
+};
 use crate::checksum::Crc32;
 use crate::error::FormatError;
 use crate::header::{Header, Transport, HEADER_BYTES};
-use crate::trailer::{IndexEntry, Totals, END_FIXED_BYTES, FOOTER_BYTES, FOOTER_MAGIC, INDEX_ENTRY_BYTES};
+use crate::trailer::{
+    IndexEntry, Totals, END_FIXED_BYTES, FOOTER_BYTES, FOOTER_MAGIC, INDEX_ENTRY_BYTES,
+};
 
 enum Source<R: Read> {
     Raw(R),
@@ -48,7 +52,12 @@ impl<R: Read> Read for Source<R> {
 }
 
 /// Reads exactly `buf.len()` bytes or reports how many were there.
-pub(crate) fn read_full<R: Read>(r: &mut R, buf: &mut [u8], offset: u64, what: &'static str) -> Result<(), FormatError> {
+pub(crate) fn read_full<R: Read>(
+    r: &mut R,
+    buf: &mut [u8],
+    offset: u64,
+    what: &'static str,
+) -> Result<(), FormatError> {
     let mut got = 0;
     while got < buf.len() {
         match r.read(&mut buf[got..]) {
@@ -75,7 +84,11 @@ pub(crate) fn read_full<R: Read>(r: &mut R, buf: &mut [u8], offset: u64, what: &
 
 /// Reads a block record's payload incrementally (memory grows only as
 /// bytes arrive).
-pub(crate) fn read_payload<R: Read>(r: &mut R, len: u32, offset: u64) -> Result<Vec<u8>, FormatError> {
+pub(crate) fn read_payload<R: Read>(
+    r: &mut R,
+    len: u32,
+    offset: u64,
+) -> Result<Vec<u8>, FormatError> {
     let mut buf = Vec::with_capacity((len as usize).min(1 << 16));
     let got = r
         .by_ref()
@@ -207,16 +220,22 @@ impl<R: Read> BlockReader<R> {
         let mut fixed = [0u8; END_FIXED_BYTES];
         fixed[0] = TAG_END;
         read_full(&mut self.src, &mut fixed[1..], start + 1, "end record")?;
-        let bad = |at: u64, field: &'static str, value: String, expected: String| FormatError::BadField {
-            structure: "end record",
-            block: None,
-            offset: start + at,
-            field,
-            value,
-            expected,
-        };
+        let bad =
+            |at: u64, field: &'static str, value: String, expected: String| FormatError::BadField {
+                structure: "end record",
+                block: None,
+                offset: start + at,
+                field,
+                value,
+                expected,
+            };
         if fixed[1..4] != [0, 0, 0] {
-            return Err(bad(1, "reserved", format!("{:?}", &fixed[1..4]), "0".into()));
+            return Err(bad(
+                1,
+                "reserved",
+                format!("{:?}", &fixed[1..4]),
+                "0".into(),
+            ));
         }
         let totals = Totals {
             blocks: u32::from_le_bytes(fixed[4..8].try_into().expect("4")),
@@ -280,7 +299,12 @@ impl<R: Read> BlockReader<R> {
         let mut extra = [0u8; 1];
         match self.src.read(&mut extra) {
             Ok(0) => {}
-            Ok(_) => return Err(FormatError::TrailingBytes { offset: at, count: 1 }),
+            Ok(_) => {
+                return Err(FormatError::TrailingBytes {
+                    offset: at,
+                    count: 1,
+                })
+            }
             Err(source) => return Err(FormatError::Io { offset: at, source }),
         }
         self.offset = at;

@@ -71,12 +71,14 @@ impl<W: Write> Encoder<W> {
     /// compression level of the block stream; it is ignored for raw.
     pub fn new(mut w: W, header: Header, zstd_level: i32) -> Result<Encoder<W>, FormatError> {
         let hb = header.to_bytes();
-        crate::header::Header::from_bytes(&hb).map_err(|e| FormatError::InvalidInput(format!("invalid header: {e}")))?;
+        crate::header::Header::from_bytes(&hb)
+            .map_err(|e| FormatError::InvalidInput(format!("invalid header: {e}")))?;
         w.write_all(&hb).map_err(io(0))?;
         let sink = match header.transport {
             Transport::Raw => Sink::Raw(w),
             Transport::Zstd => {
-                let mut z = zstd::stream::write::Encoder::new(w, zstd_level).map_err(io(HEADER_BYTES as u64))?;
+                let mut z = zstd::stream::write::Encoder::new(w, zstd_level)
+                    .map_err(io(HEADER_BYTES as u64))?;
                 z.include_checksum(true).map_err(io(HEADER_BYTES as u64))?;
                 Sink::Zstd(z)
             }

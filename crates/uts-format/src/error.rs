@@ -34,7 +34,9 @@ pub enum FormatError {
         got: u64,
     },
     /// The first four bytes are not the format's magic.
-    #[error("not a UTS packed file: magic {found:02x?} at byte 0, expected \"UTSF\" (55 54 53 46)")]
+    #[error(
+        "not a UTS packed file: magic {found:02x?} at byte 0, expected \"UTSF\" (55 54 53 46)"
+    )]
     BadMagic {
         /// The four bytes found.
         found: [u8; 4],

@@ -200,16 +200,31 @@ impl Header {
         let paper_offset_bits = b[9] as u32;
         match profile {
             Profile::Paper if !(2..=16).contains(&paper_offset_bits) => {
-                return Err(bad("paper_offset_bits", 9, paper_offset_bits, "2..=16 for the paper profile"))
+                return Err(bad(
+                    "paper_offset_bits",
+                    9,
+                    paper_offset_bits,
+                    "2..=16 for the paper profile",
+                ))
             }
             Profile::Compact if paper_offset_bits != 0 => {
-                return Err(bad("paper_offset_bits", 9, paper_offset_bits, "0 for the compact profile"))
+                return Err(bad(
+                    "paper_offset_bits",
+                    9,
+                    paper_offset_bits,
+                    "0 for the compact profile",
+                ))
             }
             _ => {}
         }
         let max_block_triangles = u32_at(b, 10);
         if !(1..=crate::block::MAX_BLOCK_TRIANGLES).contains(&max_block_triangles) {
-            return Err(bad("max_block_triangles", 10, max_block_triangles, "1..=65535"));
+            return Err(bad(
+                "max_block_triangles",
+                10,
+                max_block_triangles,
+                "1..=65535",
+            ));
         }
         let has_view = match b[14] {
             0 => false,
@@ -244,7 +259,12 @@ impl Header {
             let screen_width_px = u32_at(b, 88);
             let screen_height_px = u32_at(b, 92);
             if screen_width_px == 0 || screen_height_px == 0 {
-                return Err(bad("screen", 88, format!("{screen_width_px}x{screen_height_px}"), "both > 0"));
+                return Err(bad(
+                    "screen",
+                    88,
+                    format!("{screen_width_px}x{screen_height_px}"),
+                    "both > 0",
+                ));
             }
             Some(ViewRecord {
                 alpha_rad: positive("alpha_rad", 72)?,
@@ -324,7 +344,10 @@ mod tests {
         for bit in 0..HEADER_BYTES * 8 {
             let mut c = b;
             c[bit / 8] ^= 1 << (bit % 8);
-            assert!(Header::from_bytes(&c).is_err(), "flip of bit {bit} not caught");
+            assert!(
+                Header::from_bytes(&c).is_err(),
+                "flip of bit {bit} not caught"
+            );
         }
     }
 }

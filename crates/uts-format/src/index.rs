@@ -10,7 +10,9 @@ use crate::checksum::Crc32;
 use crate::decoder::{read_block_after_tag, read_full};
 use crate::error::FormatError;
 use crate::header::{Header, Transport, HEADER_BYTES};
-use crate::trailer::{IndexEntry, Totals, END_FIXED_BYTES, FOOTER_BYTES, FOOTER_MAGIC, INDEX_ENTRY_BYTES};
+use crate::trailer::{
+    IndexEntry, Totals, END_FIXED_BYTES, FOOTER_BYTES, FOOTER_MAGIC, INDEX_ENTRY_BYTES,
+};
 
 /// A seekable packed file with its block index loaded.
 pub struct IndexedReader<R: Read + Seek> {
@@ -32,7 +34,9 @@ impl<R: Read + Seek> IndexedReader<R> {
         read_full(&mut r, &mut hb, 0, "file header")?;
         let header = Header::from_bytes(&hb)?;
         if header.transport != Transport::Raw {
-            return Err(FormatError::NoRandomAccess("the block stream is zstd-compressed; decode it sequentially"));
+            return Err(FormatError::NoRandomAccess(
+                "the block stream is zstd-compressed; decode it sequentially",
+            ));
         }
         let len = r.seek(SeekFrom::End(0)).map_err(io(0))?;
         let min = (HEADER_BYTES + END_FIXED_BYTES + 4 + FOOTER_BYTES) as u64;
@@ -49,33 +53,51 @@ impl<R: Read + Seek> IndexedReader<R> {
         let mut f = [0u8; FOOTER_BYTES];
         read_full(&mut r, &mut f, foot_at, "footer")?;
         let end_at = u64::from_le_bytes(f[0..8].try_into().expect("8"));
-        let bad = |offset: u64, field: &'static str, value: String, expected: String| FormatError::BadField {
-            structure: "end record",
-            block: None,
-            offset,
-            field,
-            value,
-            expected,
+        let bad = |offset: u64, field: &'static str, value: String, expected: String| {
+            FormatError::BadField {
+                structure: "end record",
+                block: None,
+                offset,
+                field,
+                value,
+                expected,
+            }
         };
         if f[8..12] != FOOTER_MAGIC {
-            return Err(bad(foot_at + 8, "footer magic", format!("{:02x?}", &f[8..12]), "\"UTSE\"".into()));
+            return Err(bad(
+                foot_at + 8,
+                "footer magic",
+                format!("{:02x?}", &f[8..12]),
+                "\"UTSE\"".into(),
+            ));
         }
         let room = foot_at.saturating_sub(end_at);
         if end_at < HEADER_BYTES as u64 || room < (END_FIXED_BYTES + 4) as u64 {
-            return Err(bad(foot_at, "end_offset", end_at.to_string(), format!("{HEADER_BYTES}..={}", foot_at - 28)));
+            return Err(bad(
+                foot_at,
+                "end_offset",
+                end_at.to_string(),
+                format!("{HEADER_BYTES}..={}", foot_at - 28),
+            ));
         }
         r.seek(SeekFrom::Start(end_at)).map_err(io(end_at))?;
         let mut fixed = [0u8; END_FIXED_BYTES];
         read_full(&mut r, &mut fixed, end_at, "end record")?;
         if fixed[0] != TAG_END || fixed[1..4] != [0, 0, 0] {
-            return Err(bad(end_at, "tag", format!("{:02x?}", &fixed[0..4]), "45 00 00 00".into()));
+            return Err(bad(
+                end_at,
+                "tag",
+                format!("{:02x?}", &fixed[0..4]),
+                "45 00 00 00".into(),
+            ));
         }
         let totals = Totals {
             blocks: u32::from_le_bytes(fixed[4..8].try_into().expect("4")),
             triangles: u64::from_le_bytes(fixed[8..16].try_into().expect("8")),
             escapes: u64::from_le_bytes(fixed[16..24].try_into().expect("8")),
         };
-        let want_room = (END_FIXED_BYTES + 4) as u64 + totals.blocks as u64 * INDEX_ENTRY_BYTES as u64;
+        let want_room =
+            (END_FIXED_BYTES + 4) as u64 + totals.blocks as u64 * INDEX_ENTRY_BYTES as u64;
         if room != want_room {
             return Err(bad(
                 end_at + 4,
@@ -99,10 +121,20 @@ impl<R: Read + Seek> IndexedReader<R> {
             };
             let ok = match prev {
                 None => entry.offset == HEADER_BYTES as u64 && entry.first_triangle == 0,
-                Some(p) => entry.offset > p.offset && entry.offset < end_at && entry.first_triangle > p.first_triangle && entry.first_triangle < totals.triangles,
+                Some(p) => {
+                    entry.offset > p.offset
+                        && entry.offset < end_at
+                        && entry.first_triangle > p.first_triangle
+                        && entry.first_triangle < totals.triangles
+                }
             };
             if !ok {
-                return Err(bad(at, "index entry", format!("{entry:?}"), "increasing offsets and first triangles inside the file".into()));
+                return Err(bad(
+                    at,
+                    "index entry",
+                    format!("{entry:?}"),
+                    "increasing offsets and first triangles inside the file".into(),
+                ));
             }
             index.push(entry);
             prev = Some(entry);
@@ -120,7 +152,12 @@ impl<R: Read + Seek> IndexedReader<R> {
                 computed: crc.finish(),
             });
         }
-        Ok(IndexedReader { r, header, totals, index })
+        Ok(IndexedReader {
+            r,
+            header,
+            totals,
+            index,
+        })
     }
 
     /// The file header.
@@ -141,13 +178,21 @@ impl<R: Read + Seek> IndexedReader<R> {
     /// Decodes block `i` alone.
     pub fn block(&mut self, i: u32) -> Result<DecodedBlock, FormatError> {
         let e = *self.index.get(i as usize).ok_or_else(|| {
-            FormatError::InvalidInput(format!("block {i} requested, the file has {}", self.index.len()))
+            FormatError::InvalidInput(format!(
+                "block {i} requested, the file has {}",
+                self.index.len()
+            ))
         })?;
-        self.r.seek(SeekFrom::Start(e.offset)).map_err(io(e.offset))?;
+        self.r
+            .seek(SeekFrom::Start(e.offset))
+            .map_err(io(e.offset))?;
         let mut tag = [0u8; 1];
         read_full(&mut self.r, &mut tag, e.offset, "record tag")?;
         if tag[0] != TAG_BLOCK {
-            return Err(FormatError::BadTag { offset: e.offset, tag: tag[0] });
+            return Err(FormatError::BadTag {
+                offset: e.offset,
+                tag: tag[0],
+            });
         }
         let b = read_block_after_tag(&mut self.r, &self.header, i, e.offset)?;
         let want = self

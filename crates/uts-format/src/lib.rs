@@ -17,6 +17,9 @@
 //! Decoders are safe on untrusted input: any byte sequence ends in blocks or
 //! a typed [`FormatError`] naming the block, the byte and what was expected.
 #![deny(missing_docs)]
+// Axis loops `for k in 0..3` index several arrays (min, max, point) at once;
+// iterator forms would obscure the per-axis formulas.
+#![allow(clippy::needless_range_loop)]
 
 pub mod bits;
 pub mod block;

@@ -63,7 +63,8 @@ impl NormalCone {
         if self.is_all() {
             return false;
         }
-        let d = self.axis[0] * to_viewer[0] + self.axis[1] * to_viewer[1] + self.axis[2] * to_viewer[2];
+        let d =
+            self.axis[0] * to_viewer[0] + self.axis[1] * to_viewer[1] + self.axis[2] * to_viewer[2];
         let c = self.cos_half_angle.clamp(-1.0, 1.0);
         let s = (1.0 - c * c).max(0.0).sqrt();
         // Largest dot(n, v) over the cone: cos(angle(axis, v) - half angle).
@@ -133,8 +134,14 @@ mod tests {
         let cone = NormalCone::from_stored(a, c);
         for t in &tris {
             let n = triangle_normal(t).unwrap();
-            let d = n[0] * cone.axis[0] as f64 + n[1] * cone.axis[1] as f64 + n[2] * cone.axis[2] as f64;
-            assert!(d >= cone.cos_half_angle as f64, "{d} < {}", cone.cos_half_angle);
+            let d = n[0] * cone.axis[0] as f64
+                + n[1] * cone.axis[1] as f64
+                + n[2] * cone.axis[2] as f64;
+            assert!(
+                d >= cone.cos_half_angle as f64,
+                "{d} < {}",
+                cone.cos_half_angle
+            );
         }
         assert!(cone.all_back_facing([0.0, 0.0, -1.0]));
         assert!(!cone.all_back_facing([0.0, 0.0, 1.0]));

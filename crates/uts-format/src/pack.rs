@@ -116,14 +116,20 @@ pub fn longest_edge_m(mesh: &Mesh) -> f64 {
 /// less). Returns `(lattice, n_vertex, l_ts_m)`.
 pub fn lattice_for(mesh: &Mesh, lmax_m: f64, m: f64) -> Result<(Lattice, u32, f64), FormatError> {
     if !(lmax_m.is_finite() && lmax_m > 0.0) {
-        return Err(FormatError::InvalidInput(format!("Lmax must be a finite length > 0 m, got {lmax_m}")));
+        return Err(FormatError::InvalidInput(format!(
+            "Lmax must be a finite length > 0 m, got {lmax_m}"
+        )));
     }
     if !(m.is_finite() && (1.0..=65536.0).contains(&m)) {
-        return Err(FormatError::InvalidInput(format!("M must be in 1..=65536, got {m}")));
+        return Err(FormatError::InvalidInput(format!(
+            "M must be in 1..=65536, got {m}"
+        )));
     }
     let b = mesh.bounds();
     if b.is_empty() {
-        return Err(FormatError::InvalidInput("the mesh has no triangles".into()));
+        return Err(FormatError::InvalidInput(
+            "the mesh has no triangles".into(),
+        ));
     }
     let dl_m = lmax_m / m;
     let lattice = Lattice::new(DVec3::from(b.min), dl_m);
@@ -140,8 +146,13 @@ pub fn lattice_for(mesh: &Mesh, lmax_m: f64, m: f64) -> Result<(Lattice, u32, f6
 
 /// Encodes `mesh` into `w` with `opts`; returns the writer, the header and
 /// the encoder's summary.
-pub fn pack_mesh<W: Write>(mesh: &Mesh, opts: &PackOptions, w: W) -> Result<(W, Header, EncodeSummary), FormatError> {
-    mesh.validate().map_err(|e| FormatError::InvalidInput(e.to_string()))?;
+pub fn pack_mesh<W: Write>(
+    mesh: &Mesh,
+    opts: &PackOptions,
+    w: W,
+) -> Result<(W, Header, EncodeSummary), FormatError> {
+    mesh.validate()
+        .map_err(|e| FormatError::InvalidInput(e.to_string()))?;
     if !(1..=MAX_BLOCK_TRIANGLES).contains(&opts.max_block_triangles) {
         return Err(FormatError::InvalidInput(format!(
             "block size must be 1..={MAX_BLOCK_TRIANGLES} triangles, got {}",
@@ -165,7 +176,11 @@ pub fn pack_mesh<W: Write>(mesh: &Mesh, opts: &PackOptions, w: W) -> Result<(W, 
         view: opts.view,
     };
     let welded = weld_by_position(mesh).mesh;
-    let points: Vec<LatticePoint> = welded.positions.iter().map(|&p| lattice.quantize(p)).collect();
+    let points: Vec<LatticePoint> = welded
+        .positions
+        .iter()
+        .map(|&p| lattice.quantize(p))
+        .collect();
     let edges = Edges::build(&welded);
     let strips = build_strips(&welded, &edges, opts.max_block_triangles as usize);
     let mut enc = Encoder::new(w, header.clone(), opts.zstd_level)?;
@@ -201,9 +216,17 @@ fn canonical(t: LatticeTriangle) -> (LatticeTriangle, usize) {
 /// order) with `mesh` snapped to `lattice`. Every decoded triangle must be
 /// an input triangle snapped, with the same winding (as a multiset);
 /// otherwise an error says which. Returns the measured error.
-pub fn measure_decoded_error(mesh: &Mesh, lattice: &Lattice, decoded: &[LatticeTriangle]) -> Result<ErrorReport, String> {
+pub fn measure_decoded_error(
+    mesh: &Mesh,
+    lattice: &Lattice,
+    decoded: &[LatticeTriangle],
+) -> Result<ErrorReport, String> {
     if decoded.len() != mesh.triangles.len() {
-        return Err(format!("decoded {} triangles, the mesh has {}", decoded.len(), mesh.triangles.len()));
+        return Err(format!(
+            "decoded {} triangles, the mesh has {}",
+            decoded.len(),
+            mesh.triangles.len()
+        ));
     }
     let mut want: Vec<(LatticeTriangle, u32, u8)> = (0..mesh.triangles.len())
         .map(|t| {
@@ -219,7 +242,9 @@ pub fn measure_decoded_error(mesh: &Mesh, lattice: &Lattice, decoded: &[LatticeT
     let mut max_edge = 0u32;
     for (i, (g, (w, t, r))) in got.iter().zip(&want).enumerate() {
         if g != w {
-            return Err(format!("sorted decoded triangle {i} is {g:?}, the snapped input has {w:?}"));
+            return Err(format!(
+                "sorted decoded triangle {i} is {g:?}, the snapped input has {w:?}"
+            ));
         }
         let c = mesh.corners(*t as usize);
         for k in 0..3 {

@@ -62,18 +62,19 @@ pub(crate) fn encode(
     let mut table: HashMap<LatticePoint, u32> = HashMap::new();
     let mut refs: Vec<(Option<StripEdge>, VRef)> = Vec::new();
     let mut strip_starts: Vec<(usize, u32)> = Vec::new();
-    let resolve = |v: LatticePoint, pred: Option<[i64; 3]>, table: &mut HashMap<LatticePoint, u32>| {
-        if let Some(&i) = table.get(&v) {
-            VRef::Reuse(i)
-        } else {
-            let i = table.len() as u32;
-            table.insert(v, i);
-            match pred {
-                None => VRef::Base(v),
-                Some(p) => VRef::Pred(v, [0, 1, 2].map(|k| v[k] as i64 - p[k])),
+    let resolve =
+        |v: LatticePoint, pred: Option<[i64; 3]>, table: &mut HashMap<LatticePoint, u32>| {
+            if let Some(&i) = table.get(&v) {
+                VRef::Reuse(i)
+            } else {
+                let i = table.len() as u32;
+                table.insert(v, i);
+                match pred {
+                    None => VRef::Base(v),
+                    Some(p) => VRef::Pred(v, [0, 1, 2].map(|k| v[k] as i64 - p[k])),
+                }
             }
-        }
-    };
+        };
     for s in strips {
         strip_starts.push((refs.len(), s.steps.len() as u32));
         for v in s.base {
@@ -90,7 +91,10 @@ pub(crate) fn encode(
     }
     let count = table.len() as u64;
     widths.index = bit_length(count.saturating_sub(1));
-    let extent = (0..3).map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64).max().unwrap_or(0);
+    let extent = (0..3)
+        .map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64)
+        .max()
+        .unwrap_or(0);
     widths.base = bit_length(extent);
     // Pass 2: the residual width with the fewest bits, escapes included.
     let mags: Vec<i64> = refs
@@ -191,7 +195,10 @@ impl State<'_> {
                 bit,
                 field: "vertex_index",
                 value: idx.to_string(),
-                expected: format!("0..{} (vertices decoded so far in the block)", self.list.len()),
+                expected: format!(
+                    "0..{} (vertices decoded so far in the block)",
+                    self.list.len()
+                ),
             });
         }
         self.last = idx;
@@ -199,7 +206,12 @@ impl State<'_> {
     }
 
     #[inline]
-    fn absolute(&mut self, r: &mut BitReader, bit: u64, field: &'static str) -> Result<LatticePoint, PayloadError> {
+    fn absolute(
+        &mut self,
+        r: &mut BitReader,
+        bit: u64,
+        field: &'static str,
+    ) -> Result<LatticePoint, PayloadError> {
         let wb = self.ctx.widths.base;
         let lo = self.ctx.bbox[0];
         let v = [
@@ -235,7 +247,10 @@ pub(crate) fn decode(
                 bit,
                 field: "strip_length",
                 value: len.to_string(),
-                expected: format!("at most the {} triangles left in the block", total - out.len()),
+                expected: format!(
+                    "at most the {} triangles left in the block",
+                    total - out.len()
+                ),
             });
         }
         stats.strips += 1;
@@ -275,7 +290,11 @@ pub(crate) fn decode(
                     st.absolute(r, bit, "escape_vertex")?
                 } else {
                     let p = prediction(&cur, edge);
-                    let q = ctx.check_inside([p[0] + dx as i64, p[1] + dy as i64, p[2] + dz as i64], bit, "residual")?;
+                    let q = ctx.check_inside(
+                        [p[0] + dx as i64, p[1] + dy as i64, p[2] + dz as i64],
+                        bit,
+                        "residual",
+                    )?;
                     st.list.push(q);
                     q
                 }

@@ -45,7 +45,12 @@ fn put_abs(w: &mut BitWriter, v: LatticePoint, n: u32) {
     }
 }
 
-pub(crate) fn encode(h: &Header, strips: &[LatticeStrip], widths: &BlockWidths, stats: &mut BlockStats) -> (Vec<u8>, u64) {
+pub(crate) fn encode(
+    h: &Header,
+    strips: &[LatticeStrip],
+    widths: &BlockWidths,
+    stats: &mut BlockStats,
+) -> (Vec<u8>, u64) {
     let n = h.n_vertex;
     let wo = h.paper_offset_bits;
     let lim = (1i64 << (wo - 1)) - 1;
@@ -106,7 +111,10 @@ pub(crate) fn decode(
                 bit,
                 field: "strip_length",
                 value: len.to_string(),
-                expected: format!("at most the {} triangles left in the block", total - out.len()),
+                expected: format!(
+                    "at most the {} triangles left in the block",
+                    total - out.len()
+                ),
             });
         }
         stats.strips += 1;
@@ -142,7 +150,11 @@ pub(crate) fn decode(
                 ctx.check_inside(get_abs(r, n)?, bit, "escape_vertex")?
             } else {
                 ctx.check_inside(
-                    [t0[0] as i64 + dx as i64, t0[1] as i64 + dy as i64, t0[2] as i64 + dz as i64],
+                    [
+                        t0[0] as i64 + dx as i64,
+                        t0[1] as i64 + dy as i64,
+                        t0[2] as i64 + dz as i64,
+                    ],
                     bit,
                     "offset",
                 )?

@@ -136,7 +136,14 @@ impl IndexStrip {
 
 /// The unvisited, consistently wound neighbour of triangle `t` across the
 /// directed edge `u -> v` of `t`: its index and its third vertex.
-fn across(mesh: &Mesh, edges: &Edges, visited: &[bool], t: usize, u: u32, v: u32) -> Option<(u32, u32)> {
+fn across(
+    mesh: &Mesh,
+    edges: &Edges,
+    visited: &[bool],
+    t: usize,
+    u: u32,
+    v: u32,
+) -> Option<(u32, u32)> {
     let tri = mesh.triangles[t];
     let k = (0..3).find(|&k| tri[k] == u && tri[(k + 1) % 3] == v)?;
     let n = edges.neighbour(t, k)? as usize;
@@ -243,8 +250,10 @@ pub fn build_strips(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<I
                     if let Some((n, x)) = across(mesh, edges, &visited, cur_t, u, v) {
                         let nt = next_triangle(&cur, e, x);
                         visited[n as usize] = true;
-                        let ways = across(mesh, edges, &visited, n as usize, nt[1], nt[2]).is_some() as u8
-                            + across(mesh, edges, &visited, n as usize, nt[2], nt[0]).is_some() as u8;
+                        let ways = across(mesh, edges, &visited, n as usize, nt[1], nt[2]).is_some()
+                            as u8
+                            + across(mesh, edges, &visited, n as usize, nt[2], nt[0]).is_some()
+                                as u8;
                         visited[n as usize] = false;
                         let rank = [2u8, 0, 1][ways as usize];
                         if pick.is_none_or(|p| rank < p.3) {
@@ -294,7 +303,11 @@ mod tests {
 
     #[test]
     fn strips_cover_every_triangle_once_with_its_winding() {
-        for m in [procedural::icosphere(3), procedural::torus(1.0, 0.3, 20, 9), procedural::grid(7, 5, 1.0)] {
+        for m in [
+            procedural::icosphere(3),
+            procedural::torus(1.0, 0.3, 20, 9),
+            procedural::grid(7, 5, 1.0),
+        ] {
             let e = Edges::build(&m);
             let strips = build_strips(&m, &e, 50);
             let mut got: Vec<[u32; 3]> = Vec::new();
@@ -306,7 +319,10 @@ mod tests {
                     got.push(canonical(cur));
                 }
                 for (i, &src) in s.source.iter().enumerate() {
-                    assert_eq!(got[got.len() - s.source.len() + i], canonical(m.triangles[src as usize]));
+                    assert_eq!(
+                        got[got.len() - s.source.len() + i],
+                        canonical(m.triangles[src as usize])
+                    );
                 }
             }
             let mut want: Vec<[u32; 3]> = m.triangles.iter().map(|&t| canonical(t)).collect();

@@ -43,7 +43,8 @@ pub struct Totals {
 /// The bytes of the end record and footer for `totals` and `index`, the end
 /// record starting at byte `end_offset` of the file.
 pub fn end_bytes(totals: &Totals, index: &[IndexEntry], end_offset: u64) -> Vec<u8> {
-    let mut b = Vec::with_capacity(END_FIXED_BYTES + INDEX_ENTRY_BYTES * index.len() + 4 + FOOTER_BYTES);
+    let mut b =
+        Vec::with_capacity(END_FIXED_BYTES + INDEX_ENTRY_BYTES * index.len() + 4 + FOOTER_BYTES);
     b.extend_from_slice(&[crate::block::TAG_END, 0, 0, 0]);
     b.extend_from_slice(&totals.blocks.to_le_bytes());
     b.extend_from_slice(&totals.triangles.to_le_bytes());

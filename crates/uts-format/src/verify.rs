@@ -102,7 +102,10 @@ impl BudgetReport {
             ));
         }
         if self.edges_over_lmax > 0 {
-            v.push(format!("{} decoded edges are longer than Lmax (M + sqrt 3 LSB)", self.edges_over_lmax));
+            v.push(format!(
+                "{} decoded edges are longer than Lmax (M + sqrt 3 LSB)",
+                self.edges_over_lmax
+            ));
         }
         v
     }
@@ -191,7 +194,9 @@ pub fn verify<R: Read>(r: R, file_bytes: u64) -> Result<BudgetReport, FormatErro
         used_bits: bpt,
         used_max_bits: bpt,
     });
-    let lmax1 = header.view.map(|v| 2.0 * v.dmin_m * (v.alpha_rad / 2.0).tan());
+    let lmax1 = header
+        .view
+        .map(|v| 2.0 * v.dmin_m * (v.alpha_rad / 2.0).tan());
     let bandwidth = header.view.map(|v| file_bytes as f64 / v.frame_period_s);
     let _ = (HEADER_BYTES, BLOCK_HEADER_BYTES);
     Ok(BudgetReport {

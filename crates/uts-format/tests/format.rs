@@ -2,6 +2,8 @@
 //! bound, crack-free shared vertices, the escape path, random access,
 //! determinism, zstd transport, and robustness on corrupt input.
 
+#![allow(clippy::needless_range_loop)]
+
 use std::io::Cursor;
 
 use glam::Vec3;
@@ -33,7 +35,12 @@ fn all_options(lmax: f64) -> Vec<PackOptions> {
     for p in [Profile::Paper, Profile::Compact] {
         v.push(PackOptions::new(lmax).with_profile(p));
         v.push(PackOptions::new(lmax).with_profile(p).with_zstd(3));
-        v.push(PackOptions::new(lmax).with_profile(p).with_block_triangles(7).with_m(8.0));
+        v.push(
+            PackOptions::new(lmax)
+                .with_profile(p)
+                .with_block_triangles(7)
+                .with_m(8.0),
+        );
     }
     v
 }
@@ -47,17 +54,29 @@ fn roundtrip_is_the_snapped_mesh_within_half_an_lsb() {
             let reader = BlockReader::open(Cursor::new(&bytes)).unwrap();
             let lattice = reader.header().lattice;
             let tris = reader.read_all_triangles().unwrap();
-            let rep = measure_decoded_error(&m, &lattice, &tris).unwrap_or_else(|e| panic!("{name} {opts:?}: {e}"));
+            let rep = measure_decoded_error(&m, &lattice, &tris)
+                .unwrap_or_else(|e| panic!("{name} {opts:?}: {e}"));
             // f32 input: the snapping bound dl/2 plus f32 rounding of the input.
-            assert!(rep.max_error_lsb <= 0.5 + 1e-3, "{name}: {} LSB", rep.max_error_lsb);
-            assert!(rep.max_edge_component_lsb as f64 <= opts.m.ceil(), "{name}: edge {}", rep.max_edge_component_lsb);
+            assert!(
+                rep.max_error_lsb <= 0.5 + 1e-3,
+                "{name}: {} LSB",
+                rep.max_error_lsb
+            );
+            assert!(
+                rep.max_edge_component_lsb as f64 <= opts.m.ceil(),
+                "{name}: edge {}",
+                rep.max_edge_component_lsb
+            );
         }
     }
 }
 
 #[test]
 fn shared_vertices_decode_bit_identically_so_closed_meshes_stay_closed() {
-    for (name, m) in [("icosphere4", procedural::icosphere(4)), ("torus", procedural::torus(1.0, 0.3, 64, 24))] {
+    for (name, m) in [
+        ("icosphere4", procedural::icosphere(4)),
+        ("torus", procedural::torus(1.0, 0.3, 64, 24)),
+    ] {
         for opts in all_options(uts_format::pack::longest_edge_m(&m)) {
             let tris = decode_all(&pack(&m, &opts)).unwrap();
             // Weld the decoded triangles by exact lattice point: a crack
@@ -67,8 +86,12 @@ fn shared_vertices_decode_bit_identically_so_closed_meshes_stay_closed() {
             pts.dedup();
             let id = |p: &[i32; 3]| pts.binary_search(p).unwrap() as u32;
             let dm = Mesh::new(
-                pts.iter().map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32)).collect(),
-                tris.iter().map(|t| [id(&t[0]), id(&t[1]), id(&t[2])]).collect(),
+                pts.iter()
+                    .map(|p| Vec3::new(p[0] as f32, p[1] as f32, p[2] as f32))
+                    .collect(),
+                tris.iter()
+                    .map(|t| [id(&t[0]), id(&t[1]), id(&t[2])])
+                    .collect(),
             );
             let s = Edges::build(&dm).summary(&dm);
             assert!(s.closed, "{name} {:?}: {s:?}", opts.profile);
@@ -88,7 +111,10 @@ fn one_long_strip_decodes_exactly_to_its_end() {
         let header = Header {
             profile,
             transport: Transport::Raw,
-            lattice: Lattice { origin_m: [0.0; 3], dl_m: 1e-3 },
+            lattice: Lattice {
+                origin_m: [0.0; 3],
+                dl_m: 1e-3,
+            },
             n_vertex: 21,
             paper_offset_bits: if profile == Profile::Paper { 6 } else { 0 },
             max_block_triangles: 65535,
@@ -97,11 +123,24 @@ fn one_long_strip_decodes_exactly_to_its_end() {
             l_ts_m: 1000.0,
             view: None,
         };
-        let p = |i: i32| [10 * (i / 2) + 5 * (i % 2), 20 * (i % 2) + (i * 7) % 3, 100 + (i * 13) % 5];
+        let p = |i: i32| {
+            [
+                10 * (i / 2) + 5 * (i % 2),
+                20 * (i % 2) + (i * 7) % 3,
+                100 + (i * 13) % 5,
+            ]
+        };
         let strip = LatticeStrip {
             base: [p(0), p(1), p(2)],
             steps: (3..60002)
-                .map(|i| StripStep { edge: if i % 2 == 1 { StripEdge::BC } else { StripEdge::CA }, vertex: p(i) })
+                .map(|i| StripStep {
+                    edge: if i % 2 == 1 {
+                        StripEdge::BC
+                    } else {
+                        StripEdge::CA
+                    },
+                    vertex: p(i),
+                })
                 .collect(),
         };
         let want = strip.triangles();
@@ -109,7 +148,10 @@ fn one_long_strip_decodes_exactly_to_its_end() {
         enc.write_strip(&strip).unwrap();
         let (bytes, summary) = enc.finish().unwrap();
         assert_eq!(summary.totals.escapes, 0);
-        let blocks: Vec<_> = BlockReader::open(Cursor::new(&bytes)).unwrap().map(Result::unwrap).collect();
+        let blocks: Vec<_> = BlockReader::open(Cursor::new(&bytes))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
         assert_eq!(blocks.len(), 1);
         assert_eq!(blocks[0].stats.strips, 1);
         assert_eq!(blocks[0].triangles, want, "{profile:?}");
@@ -145,7 +187,10 @@ fn random_access_gives_the_same_blocks_as_streaming() {
     let m = procedural::icosphere(4);
     let opts = PackOptions::new(uts_format::pack::longest_edge_m(&m)).with_block_triangles(300);
     let bytes = pack(&m, &opts);
-    let streamed: Vec<_> = BlockReader::open(Cursor::new(&bytes)).unwrap().map(Result::unwrap).collect();
+    let streamed: Vec<_> = BlockReader::open(Cursor::new(&bytes))
+        .unwrap()
+        .map(Result::unwrap)
+        .collect();
     let mut ir = IndexedReader::open(Cursor::new(&bytes)).unwrap();
     assert_eq!(ir.totals().blocks as usize, streamed.len());
     assert_eq!(ir.totals().triangles, m.triangles.len() as u64);
@@ -153,16 +198,25 @@ fn random_access_gives_the_same_blocks_as_streaming() {
         assert_eq!(ir.block(i).unwrap(), streamed[i as usize]);
     }
     let z = pack(&m, &opts.clone().with_zstd(3));
-    assert!(matches!(IndexedReader::open(Cursor::new(&z)), Err(FormatError::NoRandomAccess(_))));
+    assert!(matches!(
+        IndexedReader::open(Cursor::new(&z)),
+        Err(FormatError::NoRandomAccess(_))
+    ));
 }
 
 #[test]
 fn block_bounds_and_normal_cones_are_conservative() {
     let m = procedural::icosphere(4);
-    let bytes = pack(&m, &PackOptions::new(uts_format::pack::longest_edge_m(&m)).with_block_triangles(64));
+    let bytes = pack(
+        &m,
+        &PackOptions::new(uts_format::pack::longest_edge_m(&m)).with_block_triangles(64),
+    );
     for b in BlockReader::open(Cursor::new(&bytes)).unwrap() {
         let b = b.unwrap();
-        assert!(!b.normal_cone.is_all(), "a 64-triangle patch of a sphere has a cone");
+        assert!(
+            !b.normal_cone.is_all(),
+            "a 64-triangle patch of a sphere has a cone"
+        );
         for t in &b.triangles {
             for v in t {
                 for k in 0..3 {
@@ -180,7 +234,12 @@ fn block_bounds_and_normal_cones_are_conservative() {
 
 fn small_file(profile: Profile) -> Vec<u8> {
     let m = procedural::icosphere(1);
-    pack(&m, &PackOptions::new(uts_format::pack::longest_edge_m(&m)).with_profile(profile).with_block_triangles(16))
+    pack(
+        &m,
+        &PackOptions::new(uts_format::pack::longest_edge_m(&m))
+            .with_profile(profile)
+            .with_block_triangles(16),
+    )
 }
 
 #[test]
@@ -190,7 +249,10 @@ fn every_truncated_prefix_is_a_typed_error() {
         assert!(decode_all(&bytes).is_ok());
         for n in 0..bytes.len() {
             let e = decode_all(&bytes[..n]).expect_err("a prefix must not decode");
-            assert!(matches!(e, FormatError::Truncated { .. }), "prefix {n}: {e}");
+            assert!(
+                matches!(e, FormatError::Truncated { .. }),
+                "prefix {n}: {e}"
+            );
         }
     }
 }
@@ -202,7 +264,11 @@ fn every_single_bit_flip_is_caught() {
         for bit in 0..bytes.len() * 8 {
             let mut c = bytes.clone();
             c[bit / 8] ^= 1 << (bit % 8);
-            assert!(decode_all(&c).is_err(), "{p:?}: flip of bit {bit} (byte {}) decoded", bit / 8);
+            assert!(
+                decode_all(&c).is_err(),
+                "{p:?}: flip of bit {bit} (byte {}) decoded",
+                bit / 8
+            );
         }
     }
 }

@@ -26,11 +26,37 @@ fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
     let ico = procedural::icosahedron();
     let lmax = uts_format::pack::longest_edge_m(&ico);
     vec![
-        ("icosahedron_paper", ico.clone(), PackOptions::new(lmax).with_profile(Profile::Paper).with_block_triangles(8)),
-        ("icosahedron_compact", ico.clone(), PackOptions::new(lmax).with_profile(Profile::Compact).with_block_triangles(8)),
-        ("icosahedron_paper_m15", ico, PackOptions::new(lmax).with_profile(Profile::Paper).with_m(15.0)),
-        ("escape_paper", spike_grid(), PackOptions::new(0.0142).with_profile(Profile::Paper)),
-        ("escape_compact", spike_grid(), PackOptions::new(0.0142).with_profile(Profile::Compact)),
+        (
+            "icosahedron_paper",
+            ico.clone(),
+            PackOptions::new(lmax)
+                .with_profile(Profile::Paper)
+                .with_block_triangles(8),
+        ),
+        (
+            "icosahedron_compact",
+            ico.clone(),
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact)
+                .with_block_triangles(8),
+        ),
+        (
+            "icosahedron_paper_m15",
+            ico,
+            PackOptions::new(lmax)
+                .with_profile(Profile::Paper)
+                .with_m(15.0),
+        ),
+        (
+            "escape_paper",
+            spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Paper),
+        ),
+        (
+            "escape_compact",
+            spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact),
+        ),
     ]
 }
 
@@ -49,7 +75,11 @@ fn decoded_json(bytes: &[u8]) -> String {
             serde_json::to_string(&b.stats).unwrap()
         );
         for (j, t) in b.triangles.iter().enumerate() {
-            s += &format!("{:?}{}\n", t, if j + 1 < b.triangles.len() { "," } else { "" });
+            s += &format!(
+                "{:?}{}\n",
+                t,
+                if j + 1 < b.triangles.len() { "," } else { "" }
+            );
         }
         s += &format!("]}}{}\n", if i + 1 < blocks.len() { "," } else { "" });
     }
@@ -70,12 +100,24 @@ fn vectors_are_byte_exact_and_decode_to_their_triangles() {
             std::fs::write(&json, decoded_json(&bytes)).unwrap();
         }
         let stored = std::fs::read(&uts).unwrap_or_else(|e| panic!("{}: {e}", uts.display()));
-        assert_eq!(stored, bytes, "{name}.uts differs from what the encoder writes: bump the version");
+        assert_eq!(
+            stored, bytes,
+            "{name}.uts differs from what the encoder writes: bump the version"
+        );
         let text = std::fs::read_to_string(&json).unwrap();
-        assert_eq!(text, decoded_json(&stored), "{name}.json differs from the decoded vector");
+        assert_eq!(
+            text,
+            decoded_json(&stored),
+            "{name}.json differs from the decoded vector"
+        );
         // The JSON is valid and random access agrees.
         let v: serde_json::Value = serde_json::from_str(&text).unwrap();
-        let n: usize = v["blocks"].as_array().unwrap().iter().map(|b| b["triangles"].as_array().unwrap().len()).sum();
+        let n: usize = v["blocks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|b| b["triangles"].as_array().unwrap().len())
+            .sum();
         assert_eq!(n, mesh.triangles.len());
         let ir = IndexedReader::open(Cursor::new(&stored)).unwrap();
         assert_eq!(ir.totals().triangles as usize, n);
@@ -89,12 +131,22 @@ fn vectors_reject_every_truncation_and_bit_flip() {
             panic!("missing vector {name}");
         };
         for n in 0..bytes.len() {
-            assert!(BlockReader::open(Cursor::new(&bytes[..n])).and_then(|r| r.read_all_triangles()).is_err(), "{name}: prefix {n} decoded");
+            assert!(
+                BlockReader::open(Cursor::new(&bytes[..n]))
+                    .and_then(|r| r.read_all_triangles())
+                    .is_err(),
+                "{name}: prefix {n} decoded"
+            );
         }
         for bit in 0..bytes.len() * 8 {
             let mut c = bytes.clone();
             c[bit / 8] ^= 1 << (bit % 8);
-            assert!(BlockReader::open(Cursor::new(&c)).and_then(|r| r.read_all_triangles()).is_err(), "{name}: flip of bit {bit} decoded");
+            assert!(
+                BlockReader::open(Cursor::new(&c))
+                    .and_then(|r| r.read_all_triangles())
+                    .is_err(),
+                "{name}: flip of bit {bit} decoded"
+            );
         }
     }
 }

@@ -36,7 +36,7 @@ use crate::{GenStats, Progress, SubdivError};
 /// Input triangles per chunk (the unit of parallel work and of ordering).
 pub const CHUNK: usize = 256;
 /// Interior lattice spacing as a fraction of the target edge length.
-pub const LATTICE_SPACING: f64 = 0.93;
+pub const LATTICE_SPACING: f64 = 0.99;
 /// Largest split count of one edge.
 pub const MAX_EDGE_COUNT: u32 = 1 << 20;
 
@@ -437,35 +437,3 @@ mod bound_tests {
     }
 }
 
-#[cfg(test)]
-mod spot_debug {
-    use crate::{subdivide, Scheme, SubdivOptions};
-    use glam::Vec3;
-    use uts_mesh::Mesh;
-
-    #[test]
-    fn dbg_spot() {
-        let text = std::fs::read_to_string("/work/shared/data/spot.obj").unwrap();
-        let mut pos = Vec::new();
-        let mut tris = Vec::new();
-        for l in text.lines() {
-            let w: Vec<&str> = l.split_whitespace().collect();
-            if w.first() == Some(&"v") {
-                pos.push(Vec3::new(w[1].parse().unwrap(), w[2].parse().unwrap(), w[3].parse().unwrap()));
-            } else if w.first() == Some(&"f") {
-                let ids: Vec<u32> = w[1..].iter().map(|s| s.split('/').next().unwrap().parse::<u32>().unwrap() - 1).collect();
-                tris.push([ids[0], ids[1], ids[2]]);
-            }
-        }
-        let full = Mesh::new(pos, tris);
-        for t in 0..64 {
-            let mut m = full.clone();
-            m.triangles = vec![full.triangles[t]];
-            let r = subdivide(&m, &SubdivOptions::new(0.002588).with_scheme(Scheme::Linear), None).unwrap();
-            if r.report.output.longest_edge_m > 0.002588 {
-                let [a, b, c] = m.corners(0);
-                panic!("tri {t}: {} fixups {} tris {} corners {a} {b} {c}", r.report.output.longest_edge_m, r.report.fixup_points, r.report.output_triangles);
-            }
-        }
-    }
-}

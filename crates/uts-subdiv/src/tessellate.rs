@@ -40,9 +40,9 @@ pub const MIN_SEPARATION: f64 = 0.6;
 /// spacings.
 pub const REFINE_SEPARATION: f64 = 0.7;
 /// Rounds of midpoint insertion for edges the curved map stretched.
-pub const MAX_FIXUP_ROUNDS: usize = 200;
+pub const MAX_FIXUP_ROUNDS: usize = 400;
 /// Rounds that insert circumcentres before plain edge midpoints take over.
-pub const CIRCUMCENTRE_ROUNDS: usize = 200;
+pub const CIRCUMCENTRE_ROUNDS: usize = 400;
 
 /// A triangle laid flat, in target-length units.
 #[derive(Clone, Copy, Debug)]
@@ -630,10 +630,23 @@ mod tests {
         let flat = Flat {
             q: [DVec2::ZERO, DVec2::new(s, 0.0), DVec2::new(s / 2.0, s * 0.75f64.sqrt())],
         };
-        let t = check(flat, [10, 10, 10], 0.93);
+        let t = check(flat, [10, 10, 10], 0.99);
         // The ideal count (19) is 99.8 here; the lattice anchored on the
         // base ring reproduces the uniform grid of 100 triangles.
         assert_eq!(t.triangles.len(), 100);
+    }
+
+    #[test]
+    fn big_triangles_need_few_refinement_points() {
+        let s = 59.5;
+        let flat = Flat {
+            q: [DVec2::ZERO, DVec2::new(s, 0.0), DVec2::new(s * 0.4, s * 0.8)],
+        };
+        let counts = [0, 1, 2].map(|k| (flat.q[(k + 1) % 3] - flat.q[k]).length().ceil() as u32);
+        let t = check(flat, counts, 0.99);
+        let ideal = flat.area2() * 0.5 / (3f64.sqrt() / 4.0);
+        eprintln!("tris {} ideal {ideal} fixups {}", t.triangles.len(), t.fixups);
+        assert!((t.triangles.len() as f64) < 1.3 * ideal, "{} vs {ideal}", t.triangles.len());
     }
 
     #[test]
