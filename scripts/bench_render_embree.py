@@ -112,8 +112,8 @@ def main() -> int:
         # uts's camera (default or given) as it reports it.
         cam_args = ["--width", str(a.width), "--height", str(a.height), "--fov", repr(a.fov)]
         if a.eye is not None:
-            cam_args += ["--eye", ",".join(map(repr, a.eye)), "--look-at", ",".join(map(repr, a.look_at)),
-                         "--up", ",".join(map(repr, a.up))]
+            cam_args += ["--eye", ",".join(repr(float(x)) for x in a.eye), "--look-at", ",".join(repr(float(x)) for x in a.look_at),
+                         "--up", ",".join(repr(float(x)) for x in a.up)]
         png = str(Path(tmp) / "f.png")
         probe = uc.run_uts(["render", a.packed, "-o", png, "--json", *cam_args])
         if probe.returncode != 0 or probe.json is None:

@@ -22,7 +22,8 @@ fn write_icosphere_obj(path: &Path, level: u32) {
 }
 
 fn json(out: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(&stdout(out)).unwrap_or_else(|e| panic!("not JSON ({e}): {}\n{}", stdout(out), stderr(out)))
+    serde_json::from_str(&stdout(out))
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}\n{}", stdout(out), stderr(out)))
 }
 
 fn setup() -> (tempfile::TempDir, PathBuf) {
@@ -41,14 +42,30 @@ fn pack_info_unpack_roundtrip_both_profiles() {
     let (dir, obj) = setup();
     for profile in ["paper", "compact"] {
         let out = dir.path().join(format!("{profile}.uts"));
-        let o = uts(&["pack", s(&obj), "-o", s(&out), "--lmax", "0.08", "--profile", profile, "--json"]);
+        let o = uts(&[
+            "pack",
+            s(&obj),
+            "-o",
+            s(&out),
+            "--lmax",
+            "0.08",
+            "--profile",
+            profile,
+            "--json",
+        ]);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         let r = json(&o);
         assert_eq!(r["triangles"], 5120);
         assert_eq!(r["profile"], profile);
         assert!(r["max_error_dl"].as_f64().unwrap() <= 0.5 + 1e-3, "{r}");
-        assert!(r["bits_per_triangle"].as_f64().unwrap() > r["bits_per_triangle_payload"].as_f64().unwrap());
-        assert_eq!(r["bytes"].as_u64().unwrap(), std::fs::metadata(&out).unwrap().len());
+        assert!(
+            r["bits_per_triangle"].as_f64().unwrap()
+                > r["bits_per_triangle_payload"].as_f64().unwrap()
+        );
+        assert_eq!(
+            r["bytes"].as_u64().unwrap(),
+            std::fs::metadata(&out).unwrap().len()
+        );
 
         let o = uts(&["info", s(&out), "--json"]);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
@@ -72,7 +89,11 @@ fn pack_info_unpack_roundtrip_both_profiles() {
 fn compact_is_smaller_than_paper_and_zstd_smaller_still() {
     let (dir, obj) = setup();
     let mut bits = Vec::new();
-    for extra in [&["--profile", "paper"][..], &["--profile", "compact"], &["--profile", "compact", "--zstd", "19"]] {
+    for extra in [
+        &["--profile", "paper"][..],
+        &["--profile", "compact"],
+        &["--profile", "compact", "--zstd", "19"],
+    ] {
         let out = dir.path().join("x.uts");
         let mut a = vec!["pack", s(&obj), "-o", s(&out), "--lmax", "0.08", "--json"];
         a.extend_from_slice(extra);
@@ -89,7 +110,10 @@ fn output_is_deterministic_and_stdout_matches_the_file() {
     let a = dir.path().join("a.uts");
     let b = dir.path().join("b.uts");
     for p in [&a, &b] {
-        assert_eq!(code(&uts(&["pack", s(&obj), "-o", s(p), "--lmax", "0.08"])), 0);
+        assert_eq!(
+            code(&uts(&["pack", s(&obj), "-o", s(p), "--lmax", "0.08"])),
+            0
+        );
     }
     let bytes = std::fs::read(&a).unwrap();
     assert_eq!(bytes, std::fs::read(&b).unwrap());
@@ -102,7 +126,19 @@ fn output_is_deterministic_and_stdout_matches_the_file() {
 fn unpack_reads_stdin() {
     let (dir, obj) = setup();
     let packed = dir.path().join("a.uts");
-    assert_eq!(code(&uts(&["pack", s(&obj), "-o", s(&packed), "--lmax", "0.08", "--zstd", "3"])), 0);
+    assert_eq!(
+        code(&uts(&[
+            "pack",
+            s(&obj),
+            "-o",
+            s(&packed),
+            "--lmax",
+            "0.08",
+            "--zstd",
+            "3"
+        ])),
+        0
+    );
     let ply = dir.path().join("a.ply");
     let o = std::process::Command::new(support::uts_bin())
         .args(["unpack", "-", "-o", s(&ply), "--json"])
@@ -118,22 +154,64 @@ fn budget_verify_reports_and_strict_fails_over_budget() {
     let (dir, obj) = setup();
     let paper = dir.path().join("paper.uts");
     let compact = dir.path().join("compact.uts");
-    assert_eq!(code(&uts(&["pack", s(&obj), "-o", s(&paper), "--lmax", "0.08", "--profile", "paper"])), 0);
-    assert_eq!(code(&uts(&["pack", s(&obj), "-o", s(&compact), "--lmax", "0.08"])), 0);
+    assert_eq!(
+        code(&uts(&[
+            "pack",
+            s(&obj),
+            "-o",
+            s(&paper),
+            "--lmax",
+            "0.08",
+            "--profile",
+            "paper"
+        ])),
+        0
+    );
+    assert_eq!(
+        code(&uts(&[
+            "pack",
+            s(&obj),
+            "-o",
+            s(&compact),
+            "--lmax",
+            "0.08"
+        ])),
+        0
+    );
     let o = uts(&["budget", "--verify", s(&paper), "--json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let r = json(&o);
     assert_eq!(r["record_budget_bits"], 16);
     assert_eq!(r["triangles"], 5120);
     assert_eq!(r["buses"].as_array().unwrap().len(), 6);
-    assert_eq!(r["within_budget"], false, "19-bit paper records exceed VT = 16 at M = 25");
+    assert_eq!(
+        r["within_budget"], false,
+        "19-bit paper records exceed VT = 16 at M = 25"
+    );
     // --strict: exit 1 over budget, 0 within.
-    assert_eq!(code(&uts(&["budget", "--verify", s(&paper), "--strict"])), 1);
+    assert_eq!(
+        code(&uts(&["budget", "--verify", s(&paper), "--strict"])),
+        1
+    );
     let o = uts(&["budget", "--verify", s(&compact), "--strict", "--json"]);
     assert_eq!(code(&o), 0, "{}", stdout(&o));
     // M = 15 makes the 16-bit paper record hold.
     let p15 = dir.path().join("p15.uts");
-    assert_eq!(code(&uts(&["pack", s(&obj), "-o", s(&p15), "--lmax", "0.08", "--profile", "paper", "--m", "15"])), 0);
+    assert_eq!(
+        code(&uts(&[
+            "pack",
+            s(&obj),
+            "-o",
+            s(&p15),
+            "--lmax",
+            "0.08",
+            "--profile",
+            "paper",
+            "--m",
+            "15"
+        ])),
+        0
+    );
     let r = json(&uts(&["budget", "--verify", s(&p15), "--json"]));
     assert_eq!(r["record_budget_bits"], 13, "3 ceil(log2 15) + 1");
 }
@@ -142,15 +220,26 @@ fn budget_verify_reports_and_strict_fails_over_budget() {
 fn corrupt_input_is_exit_code_2_with_block_and_byte() {
     let (dir, obj) = setup();
     let packed = dir.path().join("a.uts");
-    assert_eq!(code(&uts(&["pack", s(&obj), "-o", s(&packed), "--lmax", "0.08"])), 0);
+    assert_eq!(
+        code(&uts(&["pack", s(&obj), "-o", s(&packed), "--lmax", "0.08"])),
+        0
+    );
     let mut bytes = std::fs::read(&packed).unwrap();
     bytes[128 + 60] ^= 0x01;
     let bad = dir.path().join("bad.uts");
     std::fs::write(&bad, &bytes).unwrap();
-    for args in [vec!["unpack", s(&bad), "-o", "x.ply"], vec!["info", s(&bad)], vec!["budget", "--verify", s(&bad)]] {
+    for args in [
+        vec!["unpack", s(&bad), "-o", "x.ply"],
+        vec!["info", s(&bad)],
+        vec!["budget", "--verify", s(&bad)],
+    ] {
         let o = uts(&args);
         assert_eq!(code(&o), 2, "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("block 0") && stderr(&o).contains("byte 128"), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("block 0") && stderr(&o).contains("byte 128"),
+            "{}",
+            stderr(&o)
+        );
     }
 }
 
@@ -164,7 +253,11 @@ fn failed_pack_leaves_existing_output_untouched() {
     let o = uts(&["pack", s(&bad), "-o", s(&out), "--lmax", "0.1"]);
     assert_eq!(code(&o), 2, "{}", stderr(&o));
     assert_eq!(std::fs::read(&out).unwrap(), b"keep");
-    let leftovers: Vec<_> = std::fs::read_dir(dir.path()).unwrap().filter_map(|e| e.ok()).filter(|e| e.file_name().to_string_lossy().contains(".tmp")).collect();
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp"))
+        .collect();
     assert!(leftovers.is_empty());
 }
 
@@ -182,14 +275,32 @@ fn shared_bunny_packs_within_half_an_lsb() {
     let Some(data) = support::test_data("shared_bunny_packs_within_half_an_lsb") else {
         return;
     };
-    let Some(bunny) = std::fs::read_dir(&data).unwrap().filter_map(|e| e.ok()).map(|e| e.path()).find(|p| p.file_name().unwrap().to_string_lossy().starts_with("bunny")) else {
+    let Some(bunny) = std::fs::read_dir(&data)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.path())
+        .find(|p| {
+            p.file_name()
+                .unwrap()
+                .to_string_lossy()
+                .starts_with("bunny")
+        })
+    else {
         eprintln!("SKIPPED: no bunny in {}", data.display());
         return;
     };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("bunny.uts");
     for profile in ["paper", "compact"] {
-        let o = uts(&["pack", s(&bunny), "-o", s(&out), "--profile", profile, "--json"]);
+        let o = uts(&[
+            "pack",
+            s(&bunny),
+            "-o",
+            s(&out),
+            "--profile",
+            profile,
+            "--json",
+        ]);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         let r = json(&o);
         assert!(r["max_error_dl"].as_f64().unwrap() <= 0.5 + 1e-3, "{r}");

@@ -7,6 +7,7 @@ escape path), one Lmax each; and the zstd transport once.
 from __future__ import annotations
 
 import json
+import os
 from pathlib import Path
 
 import pytest
@@ -28,6 +29,10 @@ def pack_and_check(mesh: Path, lmax: float, profile: str, tmp_path: Path, extra:
     pj = tmp_path / "pack.json"
     pj.write_text(json.dumps(run.json))
     rc, rep = run_script("crosscheck_pack.py", mesh, packed, "--pack-json", pj)
+    out = os.environ.get("UTS_CROSSCHECK_OUT")
+    if out:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        (Path(out) / f"pack-{packed.stem}{''.join('-' + e.strip('-') for e in extra)}.json").write_text(json.dumps(rep, indent=1))
     assert rc == 0, failed_checks(rep)
     return rep
 

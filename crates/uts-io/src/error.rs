@@ -23,12 +23,23 @@ pub enum Location {
     Whole,
 }
 
+impl Location {
+    /// `"line N: "`, `"byte N: "`, or nothing for [`Location::Whole`]: the
+    /// start of an error message.
+    pub fn prefix(&self) -> String {
+        match self {
+            Location::Whole => String::new(),
+            other => format!("{other}: "),
+        }
+    }
+}
+
 impl fmt::Display for Location {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Location::Line(l) => write!(f, "line {l}"),
             Location::Byte(b) => write!(f, "byte {b}"),
-            Location::Whole => write!(f, "file"),
+            Location::Whole => write!(f, "the whole file"),
         }
     }
 }
@@ -68,7 +79,10 @@ pub enum ReadErrorKind {
     )]
     UnknownFormat,
     /// A line or record does not follow the format's grammar.
-    #[error("{at}: {message}")]
+    #[error(
+        "{}{message}",
+        at.prefix()
+    )]
     Syntax {
         /// Where.
         at: Location,
@@ -76,7 +90,10 @@ pub enum ReadErrorKind {
         message: String,
     },
     /// A token that should be a number is not one.
-    #[error("{at}: `{token}` is not a number (expected {expected})")]
+    #[error(
+        "{}`{token}` is not a number (expected {expected})",
+        at.prefix()
+    )]
     NotANumber {
         /// Where.
         at: Location,
@@ -86,7 +103,10 @@ pub enum ReadErrorKind {
         expected: &'static str,
     },
     /// A vertex coordinate is NaN or infinite.
-    #[error("{at}: vertex {vertex} has a non-finite coordinate ({value}); coordinates must be finite numbers")]
+    #[error(
+        "{}vertex {vertex} has a non-finite coordinate ({value}); coordinates must be finite numbers",
+        at.prefix()
+    )]
     NonFinite {
         /// Where the vertex is defined.
         at: Location,
@@ -96,7 +116,10 @@ pub enum ReadErrorKind {
         value: f64,
     },
     /// A face refers to a vertex that does not exist.
-    #[error("{at}: vertex index {index} is out of range: there are {vertex_count} vertices")]
+    #[error(
+        "{}vertex index {index} is out of range: there are {vertex_count} vertices",
+        at.prefix()
+    )]
     IndexOutOfRange {
         /// Where the face is.
         at: Location,
@@ -107,8 +130,9 @@ pub enum ReadErrorKind {
     },
     /// A binary file ends before the data its header or structure promises.
     #[error(
-        "{at}: the file is truncated: reading {what} needs {needed} bytes, \
-         but only {available} remain"
+        "{}the file is truncated: reading {what} needs {needed} bytes, \
+         but only {available} remain",
+        at.prefix()
     )]
     Truncated {
         /// Offset at which the missing data should start.
@@ -123,8 +147,9 @@ pub enum ReadErrorKind {
     /// A header declares more items than the file could possibly hold;
     /// nothing was allocated for them.
     #[error(
-        "{at}: the header declares {count} {what}, which need at least {min_bytes} bytes, \
-         but the file has only {available} bytes after the header"
+        "{}the header declares {count} {what}, which need at least {min_bytes} bytes, \
+         but the file has only {available} bytes after the header",
+        at.prefix()
     )]
     CountExceedsFile {
         /// Where the count is declared.
@@ -144,8 +169,9 @@ pub enum ReadErrorKind {
     /// A PLY property has a type this reader does not know, so the layout of
     /// the rest of the file cannot be determined.
     #[error(
-        "{at}: unknown PLY property type `{type_name}` \
-         (known: char uchar short ushort int uint float double and int8..float64)"
+        "{}unknown PLY property type `{type_name}` \
+         (known: char uchar short ushort int uint float double and int8..float64)",
+        at.prefix()
     )]
     UnknownPlyType {
         /// The header line.
@@ -155,7 +181,10 @@ pub enum ReadErrorKind {
     },
     /// A PLY feature that makes the file unreadable here (unknown format,
     /// missing coordinates, a list where a scalar is needed, ...).
-    #[error("{at}: {message}")]
+    #[error(
+        "{}{message}",
+        at.prefix()
+    )]
     UnsupportedPly {
         /// Where.
         at: Location,
@@ -176,6 +205,23 @@ pub enum ReadErrorKind {
         /// The panic message.
         message: String,
     },
+}
+
+impl ReadErrorKind {
+    /// Where the problem is, when the error has a location.
+    pub fn location(&self) -> Option<Location> {
+        match self {
+            ReadErrorKind::Syntax { at, .. }
+            | ReadErrorKind::NotANumber { at, .. }
+            | ReadErrorKind::NonFinite { at, .. }
+            | ReadErrorKind::IndexOutOfRange { at, .. }
+            | ReadErrorKind::Truncated { at, .. }
+            | ReadErrorKind::CountExceedsFile { at, .. }
+            | ReadErrorKind::UnknownPlyType { at, .. }
+            | ReadErrorKind::UnsupportedPly { at, .. } => Some(*at),
+            _ => None,
+        }
+    }
 }
 
 /// A mesh could not be written.

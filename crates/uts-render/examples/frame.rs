@@ -57,6 +57,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.stats.samples_covered,
             r.stats.counters
         );
+        if method == Method::Reference {
+            println!(
+                "reference: BVH build {:.3} s, trace {:.3} s (wall)",
+                r.stats.bvh_build_s, r.stats.trace_s
+            );
+        }
     }
     Ok(())
 }

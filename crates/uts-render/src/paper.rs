@@ -43,7 +43,11 @@ pub fn draw(
     c: &mut Counters,
 ) {
     if let Some(p) = prepare(view, t, culling, c) {
-        let v = [Vp::new(view, p.v[0]), Vp::new(view, p.v[1]), Vp::new(view, p.v[2])];
+        let v = [
+            Vp::new(view, p.v[0]),
+            Vp::new(view, p.v[1]),
+            Vp::new(view, p.v[2]),
+        ];
         sierpinski::stages_2_to_4(view, fb, &v, p.code, 0, subdivision.max_depth, c);
     }
 }

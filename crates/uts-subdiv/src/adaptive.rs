@@ -36,7 +36,7 @@ use crate::{GenStats, Progress, SubdivError};
 /// Input triangles per chunk (the unit of parallel work and of ordering).
 pub const CHUNK: usize = 256;
 /// Interior lattice spacing as a fraction of the target edge length.
-pub const LATTICE_SPACING: f64 = 0.99;
+pub const LATTICE_SPACING: f64 = 0.93;
 /// Largest split count of one edge.
 pub const MAX_EDGE_COUNT: u32 = 1 << 20;
 

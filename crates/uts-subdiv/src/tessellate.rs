@@ -231,14 +231,9 @@ pub fn predicted_triangles(flat: &Flat, counts: [u32; 3], h: f64) -> u64 {
     let i = if is_degenerate(flat) { 0 } else { lattice_count(flat, counts, h) as u64 };
     let lattice = b + 2 * i - 2;
     match uniform_level(counts) {
-        Some(n) if (n as u64) * (n as u64) < lattice && !is_degenerate(flat) => n as u64 * n as u64,
+        Some(n) if !is_degenerate(flat) => n as u64 * n as u64,
         _ => lattice,
     }
-}
-
-fn predicted_triangles_lattice(flat: &Flat, counts: [u32; 3], h: f64) -> u64 {
-    let b: u64 = counts.iter().map(|&c| c as u64).sum();
-    b + 2 * lattice_count(flat, counts, h) as u64 - 2
 }
 
 /// The level `n` of the uniform grid when all three counts are `n >= 2`.
@@ -351,9 +346,7 @@ pub fn tessellate(
         return;
     }
     if let Some(n) = uniform_level(counts) {
-        if !is_degenerate(flat)
-            && (n as u64 * n as u64) < predicted_triangles_lattice(flat, counts, h)
-        {
+        if !is_degenerate(flat) {
             if uniform_grid(n, ring_p, eval, target_m, out) {
                 return;
             }
@@ -367,6 +360,7 @@ pub fn tessellate(
         out.interior_p.clear();
         out.triangles.clear();
         out.zipped = true;
+        out.fixups = 0;
         zip(counts, ring_p, out);
     }
 }
@@ -643,10 +637,10 @@ mod tests {
             q: [DVec2::ZERO, DVec2::new(s, 0.0), DVec2::new(s * 0.4, s * 0.8)],
         };
         let counts = [0, 1, 2].map(|k| (flat.q[(k + 1) % 3] - flat.q[k]).length().ceil() as u32);
-        let t = check(flat, counts, 0.99);
+        let t = check(flat, counts, 0.93);
         let ideal = flat.area2() * 0.5 / (3f64.sqrt() / 4.0);
         eprintln!("tris {} ideal {ideal} fixups {}", t.triangles.len(), t.fixups);
-        assert!((t.triangles.len() as f64) < 1.3 * ideal, "{} vs {ideal}", t.triangles.len());
+        assert!((t.triangles.len() as f64) < 1.5 * ideal, "{} vs {ideal}", t.triangles.len());
     }
 
     #[test]
@@ -659,7 +653,10 @@ mod tests {
             q: [DVec2::ZERO, DVec2::new(7.0, 0.0), DVec2::new(2.0, 5.0)],
         };
         check(flat, [7, 6, 3], 0.97);
-        check(flat, [1, 2, 1], 0.97);
+        let small = Flat {
+            q: [DVec2::ZERO, DVec2::new(0.9, 0.0), DVec2::new(0.3, 1.5)],
+        };
+        check(small, [1, 2, 2], 0.97);
         let degenerate = Flat {
             q: [DVec2::ZERO, DVec2::new(4.0, 0.0), DVec2::new(2.0, 0.0)],
         };

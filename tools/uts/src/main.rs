@@ -9,6 +9,7 @@ mod cmd;
 mod error;
 
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use clap::{Parser, Subcommand};
 
@@ -51,8 +52,22 @@ enum Command {
     Cost(cmd::cost::Args),
 }
 
+/// Set when stdout was closed by the reader (`uts info x | head`): not an
+/// error of uts, so the process ends quietly with success, as ripgrep does.
+static STDOUT_CLOSED: AtomicBool = AtomicBool::new(false);
+
 fn main() -> ExitCode {
     std::panic::set_hook(Box::new(|info| {
+        let msg = info
+            .payload()
+            .downcast_ref::<String>()
+            .map(String::as_str)
+            .or_else(|| info.payload().downcast_ref::<&str>().copied())
+            .unwrap_or("");
+        if msg.contains("failed printing to stdout") && msg.contains("Broken pipe") {
+            STDOUT_CLOSED.store(true, Ordering::SeqCst);
+            return;
+        }
         eprintln!("uts: internal error (a bug, please report it): {info}");
     }));
     let cli = Cli::parse();
@@ -72,6 +87,7 @@ fn main() -> ExitCode {
             eprintln!("uts: {e}");
             ExitCode::from(e.exit_code())
         }
+        Err(_) if STDOUT_CLOSED.load(Ordering::SeqCst) => ExitCode::SUCCESS,
         Err(_) => ExitCode::from(2),
     }
 }

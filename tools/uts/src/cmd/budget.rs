@@ -85,12 +85,22 @@ pub struct Args {
     /// View profile (applies to MESH and --size-m).
     #[command(flatten)]
     pub view: ViewArgs,
-    // The packed-file check (`--verify IN.uts [--strict]`) is added here by
-    // the format work, with its own branch in `run`.
+
+    /// Verify a packed file against the budget its view profile declares
+    /// (see `budget_verify`): bits per field, escapes, memory, bandwidth, buses.
+    #[arg(long, value_name = "IN.uts", conflicts_with_all = ["mesh", "size_m"])]
+    pub verify: Option<PathBuf>,
+
+    /// With --verify: exit code 1 when the file exceeds its declared budget.
+    #[arg(long, requires = "verify")]
+    pub strict: bool,
 }
 
 /// Runs `uts budget`.
 pub fn run(args: Args) -> CmdResult {
+    if let Some(path) = &args.verify {
+        return crate::cmd::budget_verify::run(path, args.json, args.strict);
+    }
     if let Some(path) = &args.mesh {
         return run_mesh(path, &args);
     }

@@ -92,6 +92,7 @@ fn num(v: &Value, paths: &[&str]) -> Option<f64> {
 
 fn fmt_num(x: Option<f64>) -> String {
     match x {
+        Some(x) if x.fract() == 0.0 && x.abs() < 1e9 => format!("{x:.0}"),
         Some(x) if x.abs() >= 1e4 || (x != 0.0 && x.abs() < 1e-3) => format!("{x:.3e}"),
         Some(x) => format!("{x:.4}"),
         None => "-".into(),
@@ -245,33 +246,42 @@ fn key_figures(st: &Step) -> String {
     match kind {
         k if k.starts_with("info") => format!(
             "{} triangles, closed {}",
-            fmt_num(num(r, &["/triangles", "/triangle_count", "/counts/triangles"])),
-            r.pointer("/closed").or(r.pointer("/topology/closed")).map_or("-".into(), |v| v.to_string())
+            fmt_num(num(r, &["/triangles"])),
+            r.pointer("/closed").map_or("-".into(), |v| v.to_string())
         ),
         k if k.starts_with("budget") => format!(
             "Lmax {} m, n_vertex {}, n_offset {}",
-            fmt_num(num(r, &["/lmax_m", "/budget/lmax_m"])),
-            fmt_num(num(r, &["/n_vertex_bits", "/budget/n_vertex_bits"])),
-            fmt_num(num(r, &["/n_offset_bits", "/budget/n_offset_bits"]))
+            fmt_num(num(r, &["/budget/lmax_m"])),
+            fmt_num(num(r, &["/budget/n_vertex_bits"])),
+            fmt_num(num(r, &["/budget/n_offset_bits"]))
         ),
         k if k.starts_with("subdivide") => format!(
             "{} triangles, longest edge / Lmax {}",
             fmt_num(num(r, &["/output_triangles"])),
             fmt_num(
-                num(r, &["/output/max_edge_m", "/longest_edge_m"])
-                    .zip(num(r, &["/lmax_m"]))
-                    .map(|(a, b)| a / b)
-            )
+num(r, &["/output/longest_edge_over_lmax"]))
         ),
         k if k.starts_with("pack") => format!(
             "{} bits/triangle, max error {} dl",
-            fmt_num(num(r, &["/bits_per_triangle", "/bits_per_triangle_total"])),
-            fmt_num(num(r, &["/max_error_dl", "/max_decoded_error_dl", "/error/max_dl"]))
+            fmt_num(num(r, &["/bits_per_triangle"])),
+            fmt_num(num(r, &["/max_error_dl"]))
+        ),
+        k if k.starts_with("verify") => format!(
+            "{} bits/triangle, {} edges over Lmax, {} escapes",
+            fmt_num(num(r, &["/bits_per_triangle"])),
+            fmt_num(num(r, &["/edges_over_lmax"])),
+            fmt_num(num(r, &["/escapes"]))
+        ),
+        k if k.starts_with("unpack") => format!(
+            "{} triangles, {} vertices",
+            fmt_num(num(r, &["/triangles"])),
+            fmt_num(num(r, &["/vertices"]))
         ),
         k if k.starts_with("render") => format!(
-            "{} px covered, holes {}",
-            fmt_num(num(r, &["/pixels_covered", "/stats/pixels_covered", "/stats/samples_covered"])),
-            fmt_num(num(r, &["/accuracy/holes_share", "/accuracy/hole_share", "/accuracy/holes"]))
+            "{} px covered, holes {}, spills {} (shares of the reference)",
+            fmt_num(num(r, &["/pixels_covered"])),
+            fmt_num(num(r, &["/accuracy/hole_share"])),
+            fmt_num(num(r, &["/accuracy/spill_share"]))
         ),
         _ => String::new(),
     }

@@ -3,6 +3,7 @@
 //! `uts_io::mesh_report`, or a packed `.uts` file's header and blocks
 //! (`info_uts`). This file only parses flags, dispatches and prints.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -63,16 +64,29 @@ fn run_mesh(args: &Args) -> CmdResult {
         format: format.name(),
         report: &report,
     };
-    if args.json {
-        let s = serde_json::to_string_pretty(&info).map_err(CmdError::input)?;
-        println!("{s}");
+    let text = if args.json {
+        let mut s = serde_json::to_string_pretty(&info).map_err(CmdError::input)?;
+        s.push('\n');
+        s
     } else {
-        print_text(&info, format);
-    }
-    Ok(ExitCode::SUCCESS)
+        text(&info, format)
+    };
+    emit(&text)
 }
 
-fn print_text(i: &MeshInfo, format: Format) {
+/// Writes to stdout; a closed pipe (`uts info x | head`) is not an error.
+fn emit(text: &str) -> CmdResult {
+    use std::io::Write;
+    match std::io::stdout().lock().write_all(text.as_bytes()) {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(CmdError::Input(format!("cannot write to stdout: {e}")))
+        }
+        _ => Ok(ExitCode::SUCCESS),
+    }
+}
+
+fn text(i: &MeshInfo, format: Format) -> String {
+    let mut out = String::new();
     let r = i.report;
     let attrs = match (r.has_normals, r.has_uvs) {
         (true, true) => "normals and texture coordinates",
@@ -80,36 +94,43 @@ fn print_text(i: &MeshInfo, format: Format) {
         (false, true) => "texture coordinates",
         (false, false) => "no normals or texture coordinates",
     };
-    println!("{}: {} mesh, {attrs}", i.file, format.name());
-    println!(
+    let _ = writeln!(out, "{}: {} mesh, {attrs}", i.file, format.name());
+    let _ = writeln!(
+        out,
         "  {} vertices ({} distinct positions), {} triangles, {} edges",
         r.vertices, r.welded_vertices, r.triangles, r.edges
     );
     let b = &r.bounds;
-    println!(
+    let _ = writeln!(
+        out,
         "  bounds: min [{:.6}, {:.6}, {:.6}] m, max [{:.6}, {:.6}, {:.6}] m, diagonal {:.6} m",
         b.min_m[0], b.min_m[1], b.min_m[2], b.max_m[0], b.max_m[1], b.max_m[2], b.diagonal_m
     );
-    println!("  area: {:.6e} m^2", r.area_m2);
-    println!(
+    let _ = writeln!(out, "  area: {:.6e} m^2", r.area_m2);
+    let _ = writeln!(
+        out,
         "  edge length: min {:.6e} m, mean {:.6e} m, max {:.6e} m",
         r.edge_length.min_m, r.edge_length.mean_m, r.edge_length.max_m
     );
     let d = &r.degenerate_triangles;
-    println!(
+    let _ = writeln!(
+        out,
         "  degenerate triangles: {} with a repeated vertex, {} of zero area (height < {:e} x longest edge)",
         d.repeated_index, d.zero_area, d.zero_area_relative_tolerance
     );
     let t = &r.topology;
-    println!(
+    let _ = writeln!(
+        out,
         "  topology: {} boundary edges ({} loops), {} non-manifold edges, {} inconsistently wound edges",
         r.boundary_edges, t.boundary_loops, r.non_manifold_edges, t.inconsistent_winding_edges
     );
     let genus = r.genus.map(|g| format!(", genus {g}")).unwrap_or_default();
-    println!(
+    let _ = writeln!(
+        out,
         "  {} connected component(s), Euler characteristic {}, {}{genus}",
         r.components,
         t.euler_characteristic,
         if r.closed { "closed" } else { "open" }
     );
+    out
 }

@@ -2,6 +2,7 @@
 //! file (decoded in full, so a corrupt file is reported with its block and
 //! byte).
 
+use std::fmt::Write as _;
 use std::path::Path;
 use std::process::ExitCode;
 
@@ -11,6 +12,13 @@ use uts_format::header::HEADER_BYTES;
 use uts_format::{BlockReader, Header};
 
 use crate::error::{CmdError, CmdResult};
+
+/// Appends one formatted line to a `String` (writing to a `String` cannot fail).
+macro_rules! outln {
+    ($o:ident, $($t:tt)*) => {{
+        let _ = writeln!($o, $($t)*);
+    }};
+}
 
 /// Smallest, mean and largest of a per-block quantity.
 #[derive(Serialize, Default, Clone, Copy)]
@@ -45,7 +53,11 @@ impl Acc {
     fn get(&self) -> MinMeanMax {
         MinMeanMax {
             min: self.min,
-            mean: if self.n == 0 { 0.0 } else { self.sum / self.n as f64 },
+            mean: if self.n == 0 {
+                0.0
+            } else {
+                self.sum / self.n as f64
+            },
             max: self.max,
         }
     }
@@ -107,11 +119,28 @@ pub fn summarize(path: &Path) -> Result<UtsInfo, CmdError> {
     let file_bytes = std::fs::metadata(path)
         .map_err(|e| CmdError::Input(format!("cannot read {name}: {e}")))?
         .len();
-    let f = std::fs::File::open(path).map_err(|e| CmdError::Input(format!("cannot open {name}: {e}")))?;
-    let mut reader = BlockReader::open(std::io::BufReader::new(f)).map_err(|e| CmdError::Input(format!("{name}: {e}")))?;
+    let f = std::fs::File::open(path)
+        .map_err(|e| CmdError::Input(format!("cannot open {name}: {e}")))?;
+    let mut reader = BlockReader::open(std::io::BufReader::new(f))
+        .map_err(|e| CmdError::Input(format!("{name}: {e}")))?;
     let header = reader.header().clone();
-    let (mut tpb, mut ws, mut wb, mut wr, mut wi) = (Acc::default(), Acc::default(), Acc::default(), Acc::default(), Acc::default());
-    let (mut strips, mut sent, mut esc, mut payload, mut payload_bits, mut cones, mut blocks, mut tris) = (0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64);
+    let (mut tpb, mut ws, mut wb, mut wr, mut wi) = (
+        Acc::default(),
+        Acc::default(),
+        Acc::default(),
+        Acc::default(),
+        Acc::default(),
+    );
+    let (
+        mut strips,
+        mut sent,
+        mut esc,
+        mut payload,
+        mut payload_bits,
+        mut cones,
+        mut blocks,
+        mut tris,
+    ) = (0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64);
     let mut last_end = HEADER_BYTES as u64;
     for b in &mut reader {
         let b = b.map_err(|e| CmdError::Input(format!("{name}: {e}")))?;
@@ -171,34 +200,56 @@ pub fn is_uts(path: &Path) -> bool {
 /// Runs `uts info` on a packed file.
 pub fn run(path: &Path, json: bool) -> CmdResult {
     let i = summarize(path)?;
+    let mut o = String::new();
     if json {
-        println!("{}", serde_json::to_string_pretty(&i).map_err(CmdError::input)?);
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&i).map_err(CmdError::input)?
+        );
     } else {
         let h = &i.header;
-        println!("{}: packed UTS, {} profile, {:?} transport", i.file, h.profile.name(), h.transport);
-        println!(
+        outln!(
+            o,
+            "{}: packed UTS, {} profile, {:?} transport",
+            i.file,
+            h.profile.name(),
+            h.transport
+        );
+        outln!(
+            o,
             "  lattice: origin {:?} m, dl {:.6e} m, n_vertex {}, Lmax {:.6e} m, M {}",
-            h.lattice.origin_m, h.lattice.dl_m, h.n_vertex, h.lmax_m, h.m
+            h.lattice.origin_m,
+            h.lattice.dl_m,
+            h.n_vertex,
+            h.lmax_m,
+            h.m
         );
         match &h.view {
-            Some(v) => println!(
+            Some(v) => outln!(
+                o,
                 "  view profile: alpha {:.6e} rad, Dmin {} m, screen {}x{}, frame {} s",
-                v.alpha_rad, v.dmin_m, v.screen_width_px, v.screen_height_px, v.frame_period_s
+                v.alpha_rad,
+                v.dmin_m,
+                v.screen_width_px,
+                v.screen_height_px,
+                v.frame_period_s
             ),
-            None => println!("  view profile: none (packed from an explicit Lmax)"),
+            None => outln!(o, "  view profile: none (packed from an explicit Lmax)"),
         }
-        println!(
+        outln!(o,
             "  {} triangles in {} blocks ({:.0} per block, {:.1} per strip), {} vertices sent, {} escapes",
             i.triangles, i.blocks, i.triangles_per_block.mean, i.triangles_per_strip, i.vertices_sent, i.escapes
         );
-        println!(
+        outln!(o,
             "  {} bytes: {:.3} bits/triangle ({:.3} in payloads); headers {} + {} B, payloads {} B, end record {} B",
             i.file_bytes, i.bits_per_triangle, i.payload_bits_per_triangle, i.bytes_file_header, i.bytes_block_headers, i.bytes_payloads, i.bytes_end_record
         );
-        println!(
+        outln!(o,
             "  widths (mean/max): strip {:.1}/{}, base {:.1}/{}, resid {:.1}/{}, index {:.1}/{}; {} of {} blocks cullable by their normal cone",
             i.w_strip.mean, i.w_strip.max, i.w_base.mean, i.w_base.max, i.w_resid.mean, i.w_resid.max, i.w_index.mean, i.w_index.max, i.blocks_with_cone, i.blocks
         );
     }
+    crate::cmd::pack::print_stdout(o.trim_end_matches('\n'))?;
     Ok(ExitCode::SUCCESS)
 }

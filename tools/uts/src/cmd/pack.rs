@@ -114,6 +114,17 @@ pub struct PackReport {
     pub max_edge_component_lsb: u32,
 }
 
+/// Prints `text` and a newline to stdout; a closed pipe (`uts ... | head`)
+/// ends the output quietly instead of failing.
+pub fn print_stdout(text: &str) -> Result<(), CmdError> {
+    let mut out = std::io::stdout().lock();
+    match writeln!(out, "{text}").and_then(|_| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(CmdError::Input(format!("cannot write to stdout: {e}"))),
+    }
+}
+
 /// Writes `bytes` to `path` atomically (temporary file in the same folder,
 /// then rename), or to stdout for `-`.
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CmdError> {
@@ -124,13 +135,25 @@ pub fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CmdError> {
             .and_then(|_| out.flush())
             .map_err(|e| CmdError::Input(format!("cannot write to stdout: {e}")));
     }
-    let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| CmdError::Input(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(".{}.tmp{}", name.to_string_lossy(), std::process::id()));
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| CmdError::Input(format!("{}: not a file name", path.display())))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
     let res = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
     if let Err(e) = res {
         let _ = std::fs::remove_file(&tmp);
-        return Err(CmdError::Input(format!("cannot write {}: {e}", path.display())));
+        return Err(CmdError::Input(format!(
+            "cannot write {}: {e}",
+            path.display()
+        )));
     }
     Ok(())
 }
@@ -140,7 +163,11 @@ pub fn run(args: Args) -> CmdResult {
     let mesh = uts_io::read_mesh(&args.input).map_err(CmdError::input)?;
     mesh.validate()
         .map_err(|e| CmdError::Input(format!("{}: {e}", args.input.display())))?;
-    let points: Vec<[f64; 3]> = mesh.positions.iter().map(|p| p.as_dvec3().to_array()).collect();
+    let points: Vec<[f64; 3]> = mesh
+        .positions
+        .iter()
+        .map(|p| p.as_dvec3().to_array())
+        .collect();
     let size = ObjectSize::from_points(&points, mesh.area_m2())
         .ok_or_else(|| CmdError::Input(format!("{}: no finite vertex", args.input.display())))?;
     let profile = args.view.resolve(Some(size.l_ts_m))?;
@@ -168,7 +195,9 @@ pub fn run(args: Args) -> CmdResult {
         .with_block_triangles(args.block_triangles);
     if let Some(level) = args.zstd {
         if !(1..=22).contains(&level) {
-            return Err(CmdError::Input(format!("--zstd level must be 1..=22, got {level}")));
+            return Err(CmdError::Input(format!(
+                "--zstd level must be 1..=22, got {level}"
+            )));
         }
         opts = opts.with_zstd(level);
     }
@@ -180,8 +209,11 @@ pub fn run(args: Args) -> CmdResult {
     let tris = BlockReader::open(Cursor::new(&bytes))
         .and_then(|r| r.read_all_triangles())
         .map_err(|e| CmdError::CheckFailed(format!("the packed bytes do not decode: {e}")))?;
-    let err = measure_decoded_error(&mesh, &header.lattice, &tris)
-        .map_err(|e| CmdError::CheckFailed(format!("decoded triangles differ from the snapped input: {e}")))?;
+    let err = measure_decoded_error(&mesh, &header.lattice, &tris).map_err(|e| {
+        CmdError::CheckFailed(format!(
+            "decoded triangles differ from the snapped input: {e}"
+        ))
+    })?;
     write_output(&args.output, &bytes)?;
     let t = summary.totals.triangles.max(1) as f64;
     let report = PackReport {
@@ -238,7 +270,7 @@ pub fn run(args: Args) -> CmdResult {
     if args.output.as_os_str() == "-" {
         eprintln!("{text}");
     } else {
-        println!("{text}");
+        print_stdout(&text)?;
     }
     Ok(ExitCode::SUCCESS)
 }

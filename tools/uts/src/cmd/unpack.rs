@@ -3,6 +3,7 @@
 //! bit-identically, so the result has the input's topology) and placed at
 //! `origin + dl * q` metres.
 
+use std::fmt::Write as _;
 use std::io::Read;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -13,6 +14,13 @@ use uts_format::BlockReader;
 use uts_mesh::Mesh;
 
 use crate::error::{CmdError, CmdResult};
+
+/// Appends one formatted line to a `String` (writing to a `String` cannot fail).
+macro_rules! outln {
+    ($o:ident, $($t:tt)*) => {{
+        let _ = writeln!($o, $($t)*);
+    }};
+}
 
 const EXAMPLES: &str = "\
 Examples:
@@ -51,7 +59,8 @@ pub fn open_input(path: &std::path::Path) -> Result<Box<dyn Read>, CmdError> {
     if path.as_os_str() == "-" {
         Ok(Box::new(std::io::BufReader::new(std::io::stdin())))
     } else {
-        let f = std::fs::File::open(path).map_err(|e| CmdError::Input(format!("cannot open {}: {e}", path.display())))?;
+        let f = std::fs::File::open(path)
+            .map_err(|e| CmdError::Input(format!("cannot open {}: {e}", path.display())))?;
         Ok(Box::new(std::io::BufReader::new(f)))
     }
 }
@@ -59,7 +68,8 @@ pub fn open_input(path: &std::path::Path) -> Result<Box<dyn Read>, CmdError> {
 /// Runs `uts unpack`.
 pub fn run(args: Args) -> CmdResult {
     let name = args.input.display().to_string();
-    let reader = BlockReader::open(open_input(&args.input)?).map_err(|e| CmdError::Input(format!("{name}: {e}")))?;
+    let reader = BlockReader::open(open_input(&args.input)?)
+        .map_err(|e| CmdError::Input(format!("{name}: {e}")))?;
     let header = reader.header().clone();
     let mut tris = Vec::new();
     let mut blocks = 0u32;
@@ -74,8 +84,14 @@ pub fn run(args: Args) -> CmdResult {
     pts.sort_unstable();
     pts.dedup();
     let id = |p: &[i32; 3]| pts.binary_search(p).expect("every corner is listed") as u32;
-    let triangles: Vec<[u32; 3]> = tris.iter().map(|t| [id(&t[0]), id(&t[1]), id(&t[2])]).collect();
-    let positions: Vec<Vec3> = pts.iter().map(|&q| header.lattice.dequantize(q).as_vec3()).collect();
+    let triangles: Vec<[u32; 3]> = tris
+        .iter()
+        .map(|t| [id(&t[0]), id(&t[1]), id(&t[2])])
+        .collect();
+    let positions: Vec<Vec3> = pts
+        .iter()
+        .map(|&q| header.lattice.dequantize(q).as_vec3())
+        .collect();
     let mesh = Mesh::new(positions, triangles);
     uts_io::write_mesh(&args.output, &mesh).map_err(CmdError::input)?;
     let r = UnpackReport {
@@ -87,13 +103,24 @@ pub fn run(args: Args) -> CmdResult {
         vertices: mesh.positions.len(),
         escapes,
     };
+    let mut o = String::new();
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&r).map_err(CmdError::input)?);
+        outln!(
+            o,
+            "{}",
+            serde_json::to_string_pretty(&r).map_err(CmdError::input)?
+        );
     } else {
-        println!(
+        outln!(
+            o,
             "unpacked {} triangles, {} vertices ({} blocks, {} profile) into {}",
-            r.triangles, r.vertices, r.blocks, r.profile, r.output
+            r.triangles,
+            r.vertices,
+            r.blocks,
+            r.profile,
+            r.output
         );
     }
+    crate::cmd::pack::print_stdout(o.trim_end_matches('\n'))?;
     Ok(ExitCode::SUCCESS)
 }
