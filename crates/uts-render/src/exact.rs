@@ -158,3 +158,87 @@ pub fn draw_all(
         draw(view, fb, t, culling, c);
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::framebuffer::EMPTY;
+    use crate::transform::LatticeBox;
+    use glam::DVec3;
+    use proptest::prelude::*;
+    use uts_format::Lattice;
+
+    fn view() -> LatticeView {
+        let cam = Camera::new(
+            DVec3::new(0.1, 0.05, 3.0),
+            DVec3::ZERO,
+            DVec3::Y,
+            40.0,
+            64,
+            48,
+        );
+        let grid = cam.ray_grid(1).unwrap();
+        let scene = LatticeBox {
+            min: [-2000; 3],
+            max: [2000; 3],
+        };
+        LatticeView::new(&grid, &Lattice::new(DVec3::ZERO, 1e-3), scene).unwrap()
+    }
+
+    /// Head-on view of the plane z = 0 where two lattice steps are one
+    /// sample: odd lattice coordinates are sample centres, so many edges run
+    /// exactly through sample centres and the tie rule decides.
+    fn head_on() -> LatticeView {
+        let cam = Camera::new(
+            DVec3::new(0.0, 0.0, 0.064),
+            DVec3::ZERO,
+            DVec3::Y,
+            90.0,
+            64,
+            64,
+        );
+        let grid = cam.ray_grid(1).unwrap();
+        let scene = LatticeBox {
+            min: [-200; 3],
+            max: [200; 3],
+        };
+        LatticeView::new(&grid, &Lattice::new(DVec3::ZERO, 1e-3), scene).unwrap()
+    }
+
+    fn coverage(v: &LatticeView, tris: &[LatticeTriangle]) -> (Vec<u64>, u64) {
+        let fb = FrameBuffer::new(v.width as u32, v.height as u32);
+        let mut c = Counters::default();
+        draw_all(v, &fb, tris, FaceCulling::None, &mut c);
+        (fb.words(), c.writes)
+    }
+
+    proptest! {
+        /// Sierpinski children of a triangle (exact lattice midpoints) share
+        /// edges; the top-left rule must cover each sample centre at most
+        /// once, and their union must match the parent up to samples within
+        /// rounding (1/256 sample) of its edges.
+        #[test]
+        fn shared_edges_cover_each_sample_once(
+            p in proptest::array::uniform3(proptest::array::uniform3(-400i32..400)),
+            flat in proptest::array::uniform3(proptest::array::uniform2(-30i32..30)),
+            on_plane in proptest::bool::ANY,
+        ) {
+            let (t, v): (LatticeTriangle, LatticeView) = if on_plane {
+                (flat.map(|q| [2 * q[0], 2 * q[1], 0]), head_on())
+            } else {
+                (p.map(|q| q.map(|c| 2 * c)), view())
+            };
+            let m = |a: usize, b: usize| [0, 1, 2].map(|k| (t[a][k] + t[b][k]) / 2);
+            let (m01, m12, m20) = (m(0, 1), m(1, 2), m(2, 0));
+            let children = [[t[0], m01, m20], [t[1], m12, m01], [t[2], m20, m12], [m01, m12, m20]];
+            let (kids, kid_writes) = coverage(&v, &children);
+            let (parent, _) = coverage(&v, &[t]);
+            let covered = kids.iter().filter(|&&w| w != EMPTY).count() as u64;
+            prop_assert_eq!(kid_writes, covered, "a sample centre was covered twice");
+            let parent_covered = parent.iter().filter(|&&w| w != EMPTY).count() as u64;
+            let differ = kids.iter().zip(&parent).filter(|(a, b)| (**a == EMPTY) != (**b == EMPTY)).count() as u64;
+            prop_assert!(differ <= 2 + parent_covered / 50, "{differ} samples differ of {parent_covered}");
+        }
+    }
+}

@@ -44,7 +44,7 @@ pub struct Args {
     /// Input mesh (OBJ, PLY, STL, glTF, GLB).
     #[arg(value_name = "INPUT")]
     pub input: PathBuf,
-    /// Output file, or `-` for stdout.
+    /// Output file, or `-` for stdout (the report then goes to stderr).
     #[arg(short = 'o', long = "output", value_name = "OUT.uts")]
     pub output: PathBuf,
     /// Edge bound Lmax of (1), metres (overrides the view profile's).
