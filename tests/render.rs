@@ -262,6 +262,15 @@ fn bad_input_is_an_error_not_a_panic() {
         vec!["--eye", "0,0,0", "--look-at", "0,0,0"],
         vec!["--eye", "1,nan,0", "--look-at", "0,0,0"],
         vec!["--fov", "190"],
+        vec![
+            "--width",
+            "16384",
+            "--height",
+            "16384",
+            "--supersample",
+            "16",
+        ],
+        vec!["--width", "0"],
     ] {
         let mut args = vec!["render", p, "-o", out.to_str().unwrap()];
         args.extend_from_slice(&bad);

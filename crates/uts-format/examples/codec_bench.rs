@@ -10,14 +10,17 @@
 //! `list uchar uint|int` faces (what `uts subdivide` writes). Prints one JSON
 //! object per line: triangles, bytes, bits per triangle, encode and decode
 //! seconds (best of REPS), triangles per second, decoded bytes per second
-//! (36 bytes per decoded lattice triangle), measured max error.
+//! (36 bytes per decoded lattice triangle), measured max error. Decode is
+//! timed twice per repetition: through the `BlockReader` iterator (one new
+//! `DecodedBlock` per block) and through `BlockReader::next_into` (one
+//! reused `DecodedBlock`).
 
 use std::io::Cursor;
 use std::time::Instant;
 
 use glam::Vec3;
 use uts_format::pack::{measure_decoded_error, pack_mesh, PackOptions};
-use uts_format::{BlockReader, Profile};
+use uts_format::{BlockReader, DecodedBlock, Profile};
 use uts_mesh::Mesh;
 
 fn read_ply(path: &str) -> Mesh {
@@ -101,7 +104,9 @@ fn main() {
             header = Some(h);
         }
         let mut dec_s = f64::INFINITY;
+        let mut into_s = f64::INFINITY;
         let mut count = 0usize;
+        let mut block = DecodedBlock::empty();
         for _ in 0..reps {
             let t = Instant::now();
             let mut n = 0usize;
@@ -110,6 +115,14 @@ fn main() {
             }
             dec_s = dec_s.min(t.elapsed().as_secs_f64());
             count = n;
+            let t = Instant::now();
+            let mut n = 0usize;
+            let mut r = BlockReader::open(Cursor::new(&bytes)).expect("opens");
+            while r.next_into(&mut block).expect("decodes") {
+                n += block.triangles.len();
+            }
+            into_s = into_s.min(t.elapsed().as_secs_f64());
+            assert_eq!(n, count);
         }
         let tris = BlockReader::open(Cursor::new(&bytes))
             .unwrap()
@@ -119,7 +132,7 @@ fn main() {
             measure_decoded_error(&mesh, &header.expect("packed").lattice, &tris).expect("exact");
         let t = count as f64;
         println!(
-            "{{\"case\": \"{name}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
+            "{{\"case\": \"{name}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"decode_into_s\": {:.4}, \"decode_into_tri_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
             bytes.len(),
             bytes.len() as f64 * 8.0 / t,
             enc_s,
@@ -127,6 +140,8 @@ fn main() {
             t / enc_s,
             t / dec_s,
             t * 36.0 / dec_s,
+            into_s,
+            t / into_s,
             err.max_error_m,
             err.max_error_lsb
         );

@@ -10,14 +10,16 @@
 
 use serde::Serialize;
 
-use crate::bits::{bit_length, padded, BitReader, OutOfBits};
+#[cfg(test)]
+use crate::bits::padded;
+use crate::bits::{bit_length, BitReader, OutOfBits, PAD_BYTES};
 use crate::checksum::Crc32;
 use crate::error::FormatError;
 use crate::header::{Header, Profile};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::normal_cone::{cone_of, NormalCone};
 use crate::strip::LatticeStrip;
-use crate::{profile_compact, profile_paper};
+use crate::{fast_decode, profile_compact, profile_paper};
 
 /// Format constant: most triangles one block may hold.
 pub const MAX_BLOCK_TRIANGLES: u32 = 65535;
@@ -384,20 +386,56 @@ pub fn encode_block(
     Ok((out, stats))
 }
 
-/// Decodes a block from its 48 record-header bytes and its payload
-/// (already read; `payload.len()` must be the header's `payload_bytes`),
-/// checking the CRC and every "must" of format-spec §4-§7.
-pub(crate) fn decode_block(
+/// Reusable memory of a block decoder: the padded payload and the compact
+/// profile's vertex list. Kept across blocks by [`crate::BlockReader`], so
+/// steady-state decoding allocates nothing.
+#[derive(Debug, Default)]
+pub(crate) struct DecodeScratch {
+    /// The payload followed by [`crate::bits::PAD_BYTES`] zero bytes.
+    pub payload: Vec<u8>,
+    /// The compact profile's vertex list.
+    pub list: Vec<LatticePoint>,
+}
+
+impl DecodedBlock {
+    /// An empty block (index 0, no triangles), to be filled by
+    /// [`crate::BlockReader::next_into`].
+    pub fn empty() -> DecodedBlock {
+        DecodedBlock {
+            index: 0,
+            bbox_lsb: [[0; 3]; 2],
+            normal_cone: NormalCone::ALL,
+            triangles: Vec::new(),
+            stats: BlockStats::default(),
+        }
+    }
+}
+
+impl Default for DecodedBlock {
+    fn default() -> Self {
+        DecodedBlock::empty()
+    }
+}
+
+/// Decodes a block from its 48 record-header bytes and its payload into a
+/// reused block, checking the CRC and every "must" of format-spec §4-§7.
+/// `scratch.payload` holds the payload (exactly `payload_bytes` long; it is
+/// padded here). Tries the
+/// fast decoder ([`crate::fast_decode`]) and, when it cannot prove the
+/// block valid, the checked decoder, whose typed error is returned.
+pub(crate) fn decode_block_into(
     h: &Header,
     rh: &RecordHeader,
     record_header: &[u8; BLOCK_HEADER_BYTES],
-    payload: Vec<u8>,
+    scratch: &mut DecodeScratch,
     index: u32,
     offset: u64,
-) -> Result<DecodedBlock, FormatError> {
+    out: &mut DecodedBlock,
+) -> Result<(), FormatError> {
+    let len = scratch.payload.len();
     let mut crc = Crc32::new();
     crc.update(&record_header[..44]);
-    crc.update(&payload);
+    crc.update(&scratch.payload);
     let computed = crc.finish();
     if computed != rh.crc {
         return Err(FormatError::Checksum {
@@ -408,17 +446,66 @@ pub(crate) fn decode_block(
             computed,
         });
     }
-    let len = payload.len();
-    let buf = padded(payload);
-    let mut r = BitReader::new(&buf, len);
+    scratch.payload.extend_from_slice(&[0u8; PAD_BYTES]);
     let ctx = BlockContext {
         triangle_count: rh.triangle_count,
         bbox: rh.bbox,
         widths: rh.widths,
     };
-    let mut triangles = Vec::with_capacity(rh.triangle_count as usize);
     let mut stats = BlockStats {
         widths: rh.widths,
+        payload_bytes: len as u32,
+        record_bytes: (BLOCK_HEADER_BYTES + len) as u32,
+        ..BlockStats::default()
+    };
+    let fast = match h.profile {
+        Profile::Paper => fast_decode::paper(
+            h.n_vertex,
+            h.paper_offset_bits,
+            &ctx,
+            &scratch.payload,
+            len,
+            &mut out.triangles,
+            &mut stats,
+        ),
+        Profile::Compact => fast_decode::compact(
+            &ctx,
+            &scratch.payload,
+            len,
+            &mut out.triangles,
+            &mut scratch.list,
+            &mut stats,
+        ),
+    };
+    match fast {
+        Ok(bits) => stats.payload_bits = bits,
+        Err(_) => {
+            out.triangles.clear();
+            stats = checked_payload(h, &ctx, &scratch.payload, len, index, offset, out)?;
+        }
+    }
+    out.index = index;
+    out.bbox_lsb = rh.bbox;
+    out.normal_cone = NormalCone::from_stored(rh.axis_q, rh.cos_q);
+    out.stats = stats;
+    Ok(())
+}
+
+/// The checked decoder of one payload (`buf` padded, `len` payload bytes):
+/// every "must" tested where it applies, with the failing field and bit.
+fn checked_payload(
+    h: &Header,
+    ctx: &BlockContext,
+    buf: &[u8],
+    len: usize,
+    index: u32,
+    offset: u64,
+    out: &mut DecodedBlock,
+) -> Result<BlockStats, FormatError> {
+    let mut r = BitReader::new(buf, len);
+    let triangles = &mut out.triangles;
+    let mut stats = BlockStats {
+        widths: ctx.widths,
         payload_bytes: len as u32,
         record_bytes: (BLOCK_HEADER_BYTES + len) as u32,
         ..BlockStats::default()
@@ -433,8 +520,8 @@ pub(crate) fn decode_block(
         expected: format!("{} (payload bit {})", e.expected, e.bit),
     };
     match h.profile {
-        Profile::Paper => profile_paper::decode(h, &ctx, &mut r, &mut triangles, &mut stats),
-        Profile::Compact => profile_compact::decode(&ctx, &mut r, &mut triangles, &mut stats),
+        Profile::Paper => profile_paper::decode(h, ctx, &mut r, triangles, &mut stats),
+        Profile::Compact => profile_compact::decode(ctx, &mut r, triangles, &mut stats),
     }
     .map_err(place)?;
     stats.payload_bits = r.position();
@@ -456,7 +543,7 @@ pub(crate) fn decode_block(
     }
     // The stored box must be exact.
     let mut bb = [[i32::MAX; 3], [i32::MIN; 3]];
-    for t in &triangles {
+    for t in triangles.iter() {
         for v in t {
             for k in 0..3 {
                 bb[0][k] = bb[0][k].min(v[k]);
@@ -464,21 +551,61 @@ pub(crate) fn decode_block(
             }
         }
     }
-    if bb != rh.bbox {
+    if bb != ctx.bbox {
         return Err(FormatError::BadField {
             structure: "block",
             block: Some(index),
             offset: offset + 8,
             field: "bbox",
-            value: format!("{:?}", rh.bbox),
+            value: format!("{:?}", ctx.bbox),
             expected: format!("the exact box of the decoded vertices {bb:?}"),
         });
     }
-    Ok(DecodedBlock {
-        index,
-        bbox_lsb: rh.bbox,
-        normal_cone: NormalCone::from_stored(rh.axis_q, rh.cos_q),
-        triangles,
-        stats,
-    })
+    Ok(stats)
+}
+
+/// Test hook: decodes one payload with the checked decoder and with the
+/// fast decoder and returns both results (triangles and stats, or `None` on
+/// rejection), for the agreement property test.
+#[cfg(test)]
+pub(crate) fn decode_both(
+    h: &Header,
+    ctx: &BlockContext,
+    payload: &[u8],
+) -> (
+    Option<(Vec<LatticeTriangle>, BlockStats)>,
+    Option<(Vec<LatticeTriangle>, BlockStats)>,
+) {
+    let len = payload.len();
+    let buf = padded(payload.to_vec());
+    let mut out = DecodedBlock::empty();
+    let checked = checked_payload(h, ctx, &buf, len, 0, 0, &mut out)
+        .ok()
+        .map(|s| (out.triangles.clone(), s));
+    let mut tris = Vec::new();
+    let mut list = Vec::new();
+    let mut stats = BlockStats {
+        widths: ctx.widths,
+        payload_bytes: len as u32,
+        record_bytes: (BLOCK_HEADER_BYTES + len) as u32,
+        ..BlockStats::default()
+    };
+    let fast = match h.profile {
+        Profile::Paper => fast_decode::paper(
+            h.n_vertex,
+            h.paper_offset_bits,
+            ctx,
+            &buf,
+            len,
+            &mut tris,
+            &mut stats,
+        ),
+        Profile::Compact => fast_decode::compact(ctx, &buf, len, &mut tris, &mut list, &mut stats),
+    }
+    .ok()
+    .map(|bits| {
+        stats.payload_bits = bits;
+        (tris, stats)
+    });
+    (checked, fast)
 }

@@ -27,8 +27,10 @@
 
 use std::io::{ErrorKind, Read};
 
+use crate::bits::PAD_BYTES;
 use crate::block::{
-    decode_block, DecodedBlock, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK, TAG_END,
+    decode_block_into, DecodeScratch, DecodedBlock, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK,
+    TAG_END,
 };
 use crate::checksum::Crc32;
 use crate::error::FormatError;
@@ -82,18 +84,23 @@ pub(crate) fn read_full<R: Read>(
     Ok(())
 }
 
-/// Reads a block record's payload incrementally (memory grows only as
-/// bytes arrive).
-pub(crate) fn read_payload<R: Read>(
+/// Reads a block record's payload incrementally into `buf` (cleared first;
+/// memory grows only as bytes arrive, and a reused buffer keeps its
+/// capacity).
+pub(crate) fn read_payload_into<R: Read>(
     r: &mut R,
     len: u32,
     offset: u64,
-) -> Result<Vec<u8>, FormatError> {
-    let mut buf = Vec::with_capacity((len as usize).min(1 << 16));
+    buf: &mut Vec<u8>,
+) -> Result<(), FormatError> {
+    buf.clear();
+    if buf.capacity() < (len as usize).min(1 << 16) + PAD_BYTES {
+        buf.reserve((len as usize).min(1 << 16) + PAD_BYTES);
+    }
     let got = r
         .by_ref()
         .take(len as u64)
-        .read_to_end(&mut buf)
+        .read_to_end(buf)
         .map_err(|source| FormatError::Io { offset, source })?;
     if got < len as usize {
         return Err(FormatError::Truncated {
@@ -103,7 +110,7 @@ pub(crate) fn read_payload<R: Read>(
             got: got as u64,
         });
     }
-    Ok(buf)
+    Ok(())
 }
 
 /// Parses a block record whose tag byte was already read.
@@ -113,12 +120,38 @@ pub(crate) fn read_block_after_tag<R: Read>(
     index: u32,
     offset: u64,
 ) -> Result<DecodedBlock, FormatError> {
+    let mut out = DecodedBlock::empty();
+    read_block_after_tag_into(
+        r,
+        header,
+        index,
+        offset,
+        &mut DecodeScratch::default(),
+        &mut out,
+    )?;
+    Ok(out)
+}
+
+/// [`read_block_after_tag`] into a reused block with reused scratch memory.
+pub(crate) fn read_block_after_tag_into<R: Read>(
+    r: &mut R,
+    header: &Header,
+    index: u32,
+    offset: u64,
+    scratch: &mut DecodeScratch,
+    out: &mut DecodedBlock,
+) -> Result<(), FormatError> {
     let mut rh = [0u8; BLOCK_HEADER_BYTES];
     rh[0] = TAG_BLOCK;
     read_full(r, &mut rh[1..], offset + 1, "block header")?;
     let parsed = RecordHeader::parse(header, &rh, index, offset)?;
-    let payload = read_payload(r, parsed.payload_bytes, offset + BLOCK_HEADER_BYTES as u64)?;
-    decode_block(header, &parsed, &rh, payload, index, offset)
+    read_payload_into(
+        r,
+        parsed.payload_bytes,
+        offset + BLOCK_HEADER_BYTES as u64,
+        &mut scratch.payload,
+    )?;
+    decode_block_into(header, &parsed, &rh, scratch, index, offset, out)
 }
 
 /// Sequential block decoder over any reader.
@@ -131,6 +164,7 @@ pub struct BlockReader<R: Read> {
     index: Vec<IndexEntry>,
     totals: Option<Totals>,
     done: bool,
+    scratch: DecodeScratch,
 }
 
 impl<R: Read> BlockReader<R> {
@@ -157,6 +191,7 @@ impl<R: Read> BlockReader<R> {
             index: Vec::new(),
             totals: None,
             done: false,
+            scratch: DecodeScratch::default(),
         })
     }
 
@@ -178,21 +213,67 @@ impl<R: Read> BlockReader<R> {
 
     /// Decodes the whole stream into one triangle list (for tools and
     /// tests; a renderer should iterate blocks instead).
-    pub fn read_all_triangles(self) -> Result<Vec<crate::LatticeTriangle>, FormatError> {
+    pub fn read_all_triangles(mut self) -> Result<Vec<crate::LatticeTriangle>, FormatError> {
         let mut out = Vec::new();
-        for b in self {
-            out.extend_from_slice(&b?.triangles);
+        let mut block = DecodedBlock::empty();
+        while self.next_into(&mut block)? {
+            out.extend_from_slice(&block.triangles);
         }
         Ok(out)
     }
 
-    fn next_record(&mut self) -> Result<Option<DecodedBlock>, FormatError> {
+    /// Decodes the next block into `block`, reusing its triangle buffer
+    /// (and this reader's payload and vertex-list buffers), so that a loop
+    /// over a whole file allocates nothing once the buffers have grown to
+    /// one block. Returns `Ok(true)` when `block` holds the next block,
+    /// `Ok(false)` at the (checked) end of the file, and the same typed
+    /// errors as the iterator; after an error or the end, it keeps returning
+    /// `Ok(false)`. On `Ok(false)` or an error, `block`'s content is
+    /// unspecified. Mixing it with the iterator is allowed.
+    ///
+    /// ```no_run
+    /// use uts_format::{BlockReader, DecodedBlock};
+    /// let file = std::io::BufReader::new(std::fs::File::open("bunny.uts")?);
+    /// let mut reader = BlockReader::open(file)?;
+    /// let mut block = DecodedBlock::empty();
+    /// let mut triangles = 0;
+    /// while reader.next_into(&mut block)? {
+    ///     triangles += block.triangles.len();
+    /// }
+    /// # let _ = triangles;
+    /// # Ok::<(), Box<dyn std::error::Error>>(())
+    /// ```
+    pub fn next_into(&mut self, block: &mut DecodedBlock) -> Result<bool, FormatError> {
+        if self.done {
+            return Ok(false);
+        }
+        match self.next_record_into(block) {
+            Ok(true) => Ok(true),
+            Ok(false) => {
+                self.done = true;
+                Ok(false)
+            }
+            Err(e) => {
+                self.done = true;
+                Err(e)
+            }
+        }
+    }
+
+    fn next_record_into(&mut self, block: &mut DecodedBlock) -> Result<bool, FormatError> {
         let mut tag = [0u8; 1];
         read_full(&mut self.src, &mut tag, self.offset, "record tag")?;
         match tag[0] {
             TAG_BLOCK => {
                 let index = self.next_index;
-                let block = read_block_after_tag(&mut self.src, &self.header, index, self.offset)?;
+                read_block_after_tag_into(
+                    &mut self.src,
+                    &self.header,
+                    index,
+                    self.offset,
+                    &mut self.scratch,
+                    block,
+                )?;
                 self.index.push(IndexEntry {
                     offset: self.offset,
                     first_triangle: self.decoded.triangles,
@@ -202,11 +283,11 @@ impl<R: Read> BlockReader<R> {
                 self.decoded.blocks += 1;
                 self.decoded.triangles += block.triangles.len() as u64;
                 self.decoded.escapes += block.stats.escapes as u64;
-                Ok(Some(block))
+                Ok(true)
             }
             TAG_END => {
                 self.read_end()?;
-                Ok(None)
+                Ok(false)
             }
             t => Err(FormatError::BadTag {
                 offset: self.offset,
@@ -317,19 +398,11 @@ impl<R: Read> Iterator for BlockReader<R> {
     type Item = Result<DecodedBlock, FormatError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        if self.done {
-            return None;
-        }
-        match self.next_record() {
-            Ok(Some(b)) => Some(Ok(b)),
-            Ok(None) => {
-                self.done = true;
-                None
-            }
-            Err(e) => {
-                self.done = true;
-                Some(Err(e))
-            }
+        let mut block = DecodedBlock::empty();
+        match self.next_into(&mut block) {
+            Ok(true) => Some(Ok(block)),
+            Ok(false) => None,
+            Err(e) => Some(Err(e)),
         }
     }
 }

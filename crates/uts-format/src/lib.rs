@@ -27,6 +27,7 @@ pub mod checksum;
 pub mod decoder;
 pub mod encoder;
 pub mod error;
+mod fast_decode;
 pub mod header;
 pub mod index;
 pub mod lattice;

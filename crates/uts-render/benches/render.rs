@@ -10,7 +10,8 @@
 //! The reference is measured with the BVH prebuilt (static scene) and with
 //! the build counted (a mesh that changes every frame).
 //!
-//! Run: `cargo bench -p uts-render` (about 5 minutes on 2 cores).
+//! Run: `cargo bench -p uts-render` (about 9 minutes on the shared 2-core
+//! machine; `UTS_BENCH_LEVEL=8` for a 1.3 M-triangle scene in a quarter of that).
 
 use std::hint::black_box;
 use std::time::Duration;

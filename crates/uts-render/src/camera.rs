@@ -25,6 +25,10 @@ use glam::DVec3;
 use serde::Serialize;
 use thiserror::Error;
 
+/// Most rays (samples) a frame may have: `2^26`, i.e. 512 MiB of frame
+/// buffer words plus the decoded frame.
+pub const MAX_RAYS: u64 = 1 << 26;
+
 /// A pinhole camera in the object coordinate system.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Camera {
@@ -72,6 +76,16 @@ pub enum CameraError {
         width: u32,
         /// Height asked for.
         height: u32,
+    },
+    /// Width x height x samples exceeds [`MAX_RAYS`].
+    #[error("{width} x {height} px with {samples} samples per pixel is more than 2^26 rays (the frame buffers would not fit in memory); lower the size or the supersampling")]
+    TooManyRays {
+        /// Width asked for.
+        width: u32,
+        /// Height asked for.
+        height: u32,
+        /// Samples per pixel.
+        samples: u32,
     },
     /// The near distance is not positive.
     #[error("near distance {0} m must be positive and finite")]
@@ -169,6 +183,13 @@ impl Camera {
         if !(near_m > 0.0 && near_m.is_finite()) {
             return Err(CameraError::Near(near_m));
         }
+        if (self.width_px as u64 * k as u64) * (self.height_px as u64 * k as u64) > MAX_RAYS {
+            return Err(CameraError::TooManyRays {
+                width: self.width_px,
+                height: self.height_px,
+                samples: k * k,
+            });
+        }
         let height = self.height_px * k;
         let focal_samples = 0.5 * height as f64 / (0.5 * self.fov_y_deg.to_radians()).tan();
         Ok(RayGrid {
@@ -250,6 +271,10 @@ mod tests {
         assert!(matches!(c.ray_grid(1), Err(CameraError::Degenerate(_))));
         let mut c = cam(0, 2);
         assert!(matches!(c.ray_grid(1), Err(CameraError::Size { .. })));
+        assert!(matches!(
+            cam(16384, 16384).ray_grid(4),
+            Err(CameraError::TooManyRays { .. })
+        ));
         c = cam(4, 2);
         c.eye_m[0] = f64::NAN;
         assert!(matches!(c.ray_grid(1), Err(CameraError::NonFinite { .. })));

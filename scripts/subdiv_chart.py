@@ -1,0 +1,110 @@
+#!/usr/bin/env python3
+"""Accuracy chart of the subdivision schemes (issue 3): error vs triangles
+and vs time, one point per scheme and tool.
+
+For each model the original is the truth; a coarse version (quadric
+decimation to --ratio of the triangles, scripts/decimate.py) is subdivided
+to Lmax = diag / --divisor with every uts scheme and with MeshLab's loop,
+butterfly and midpoint refinement (repeated until the longest edge is at
+most Lmax); the two-sided Hausdorff distance to the original (pymeshlab,
+distance cap lifted) is reported in units of Lmax.
+
+    scripts/.venv/bin/python scripts/subdiv_chart.py [--uts PATH] [--data DIR]
+        [--models spot.obj fandisk.obj] [--divisor 300] [--png docs/subdiv_chart.png]
+"""
+import argparse
+import json
+import os
+import subprocess
+import tempfile
+import time
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pymeshlab as ml  # noqa: E402
+
+from bench_subdiv_meshlab import longest_edge, meshlab_refine  # noqa: E402
+from decimate import decimate  # noqa: E402
+
+SCHEMES = ["linear", "pn", "pn-aen", "phong", "arc", "loop"]
+
+
+def hausdorff(a_path, b_path, diag):
+    ms = ml.MeshSet()
+    ms.load_new_mesh(a_path)
+    ms.load_new_mesh(b_path)
+    cap = ml.PureValue(diag)
+    n = 200000
+    d1 = ms.get_hausdorff_distance(sampledmesh=0, targetmesh=1, samplevert=True, sampleface=True, samplenum=n, maxdist=cap)
+    d2 = ms.get_hausdorff_distance(sampledmesh=1, targetmesh=0, samplevert=True, sampleface=True, samplenum=n, maxdist=cap)
+    return max(d1["max"], d2["max"])
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--uts", default="target/release/uts")
+    ap.add_argument("--data", default=os.environ.get("UTS_TEST_DATA", "../shared/data"))
+    ap.add_argument("--models", nargs="+", default=["spot.obj", "fandisk.obj", "stanford-bunny.obj"])
+    ap.add_argument("--ratio", type=float, default=0.05)
+    ap.add_argument("--divisor", type=float, default=300.0)
+    ap.add_argument("--png", default="docs/subdiv_chart.png")
+    ap.add_argument("--json", default="docs/subdiv_chart.json")
+    a = ap.parse_args()
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in a.models:
+            truth = os.path.join(a.data, name)
+            coarse = os.path.join(tmp, name + ".coarse.ply")
+            decimate(truth, coarse, a.ratio)
+            ms = ml.MeshSet()
+            ms.load_new_mesh(truth)
+            diag = ms.current_mesh().bounding_box().diagonal()
+            lmax = diag / a.divisor
+            for s in SCHEMES:
+                out = os.path.join(tmp, f"{name}.{s}.ply")
+                t = time.perf_counter()
+                p = subprocess.run(
+                    [a.uts, "subdivide", coarse, "-o", out, "--lmax", repr(lmax), "--scheme", s, "--json"],
+                    capture_output=True, text=True, check=True)
+                wall = time.perf_counter() - t
+                j = json.loads(p.stdout)
+                h = hausdorff(out, truth, diag)
+                rows.append({"model": name, "tool": "uts " + s, "triangles": j["output_triangles"],
+                             "seconds": wall, "hausdorff_over_lmax": h / lmax})
+                print(json.dumps(rows[-1]), flush=True)
+            for tool, filt, kw in [("meshlab midpoint", "meshing_surface_subdivision_midpoint", {}),
+                                   ("meshlab loop", "meshing_surface_subdivision_loop", {}),
+                                   ("meshlab butterfly", "meshing_surface_subdivision_butterfly", {})]:
+                mls, dt, it = meshlab_refine(coarse, lmax, filt, **kw)
+                out = os.path.join(tmp, f"{name}.{tool.replace(' ', '_')}.ply")
+                mls.save_current_mesh(out, save_vertex_normal=False)
+                h = hausdorff(out, truth, diag)
+                rows.append({"model": name, "tool": tool, "triangles": mls.current_mesh().face_number(),
+                             "seconds": dt, "hausdorff_over_lmax": h / lmax,
+                             "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax})
+                print(json.dumps(rows[-1]), flush=True)
+    with open(a.json, "w") as f:
+        json.dump({"divisor": a.divisor, "ratio": a.ratio, "rows": rows}, f, indent=1)
+    models = sorted({r["model"] for r in rows})
+    fig, axes = plt.subplots(len(models), 2, figsize=(11, 3.6 * len(models)), squeeze=False)
+    for mi, m in enumerate(models):
+        for ci, key in enumerate(["triangles", "seconds"]):
+            ax = axes[mi][ci]
+            for r in (r for r in rows if r["model"] == m):
+                mk = "o" if r["tool"].startswith("uts") else "s"
+                ax.scatter(r[key], r["hausdorff_over_lmax"], marker=mk)
+                ax.annotate(r["tool"], (r[key], r["hausdorff_over_lmax"]), fontsize=7)
+            ax.set_xscale("log")
+            ax.set_yscale("log")
+            ax.set_xlabel("output triangles" if key == "triangles" else "seconds (wall)")
+            ax.set_ylabel("two-sided Hausdorff / Lmax")
+            ax.set_title(f"{m}: coarse {a.ratio:.0%} -> Lmax = diag/{a.divisor:g}")
+    fig.tight_layout()
+    fig.savefig(a.png, dpi=110)
+    print("wrote", a.png)
+
+
+if __name__ == "__main__":
+    main()
