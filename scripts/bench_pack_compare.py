@@ -49,6 +49,13 @@ def main():
                          "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
                          "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
                          "max_error_m": c["max_error_m"]})
+            if "decode_into_tri_per_s" in c:
+                rows.append({"codec": f"uts {c['case']} M={c['m']:g} next_into",
+                             "bits_per_triangle": c["bits_per_triangle"], "bytes": c["bytes"],
+                             "decode_s": c["decode_into_s"], "decode_tri_per_s": c["decode_into_tri_per_s"],
+                             "encode_tri_per_s": c["encode_tri_per_s"],
+                             "decode_bytes_per_s": c["decode_into_tri_per_s"] * 36.0,
+                             "max_error_m": c["max_error_m"]})
         for bits in (11, 14, 16):
             rows.append(draco(pts, faces, bits, a.reps))
         rows.append(meshopt(pts, faces, 16, a.reps))

@@ -542,15 +542,7 @@ fn checked_payload(
         }));
     }
     // The stored box must be exact.
-    let mut bb = [[i32::MAX; 3], [i32::MIN; 3]];
-    for t in triangles.iter() {
-        for v in t {
-            for k in 0..3 {
-                bb[0][k] = bb[0][k].min(v[k]);
-                bb[1][k] = bb[1][k].max(v[k]);
-            }
-        }
-    }
+    let bb = fast_decode::exact_box(triangles);
     if bb != ctx.bbox {
         return Err(FormatError::BadField {
             structure: "block",
@@ -564,18 +556,14 @@ fn checked_payload(
     Ok(stats)
 }
 
-/// Test hook: decodes one payload with the checked decoder and with the
-/// fast decoder and returns both results (triangles and stats, or `None` on
-/// rejection), for the agreement property test.
+/// A decoded payload (triangles and stats), or `None` on rejection.
 #[cfg(test)]
-pub(crate) fn decode_both(
-    h: &Header,
-    ctx: &BlockContext,
-    payload: &[u8],
-) -> (
-    Option<(Vec<LatticeTriangle>, BlockStats)>,
-    Option<(Vec<LatticeTriangle>, BlockStats)>,
-) {
+pub(crate) type Decoded = Option<(Vec<LatticeTriangle>, BlockStats)>;
+
+/// Test hook: decodes one payload with the checked decoder and with the
+/// fast decoder and returns both results, for the agreement property test.
+#[cfg(test)]
+pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (Decoded, Decoded) {
     let len = payload.len();
     let buf = padded(payload.to_vec());
     let mut out = DecodedBlock::empty();

@@ -8,9 +8,9 @@
 //! when a vertex lies outside the stored box or when the exact box of the
 //! decoded vertices differs from it; both together say "the exact box of the
 //! decoded vertices equals the stored box", which is what is checked here
-//! once, on the new vertices only (every decoded vertex is a new vertex of
-//! its block). Coordinates are computed in `i64` (no overflow: inputs are
-//! `i32`, residuals at most 31 bits), so nothing wraps before the box test.
+//! once per block after the decode loop ([`finish`]). Coordinates are computed in `i64` (no overflow: inputs
+//! are `i32`, residuals at most 31 bits) and stored as `-1` when they do not
+//! fit `0..=i32::MAX` ([`coord`]), so no value wraps into the box.
 //!
 //! On any failure the fast decoder returns [`Fallback`] and the caller
 //! decodes the block again with the checked decoder, which reports the
@@ -23,13 +23,14 @@
 //! load at the current byte, shifted by the bit offset, so it yields at
 //! least 57 valid payload bits; a whole record (paper: `1 + 3 w` bits,
 //! compact: up to `2 + 3 w_resid` bits) is extracted from one word when it
-//! fits. The load index is clamped to the payload end (the buffer carries
+//! fits. Component widths 2..=16 are compile-time constants
+//! (`dispatch_width!`), so field extraction is constant shifts. The load index is clamped to the payload end (the buffer carries
 //! [`crate::bits::PAD_BYTES`] of zero padding), so a payload that runs out
 //! reads zeros, is decoded to garbage of bounded size, and is rejected by
 //! the final position check.
 
-use crate::block::{BlockContext, BlockStats};
 use crate::bits::PAD_BYTES;
+use crate::block::{BlockContext, BlockStats};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::profile_compact::NEAR_DELTAS;
 #[cfg(doc)]
@@ -109,43 +110,99 @@ fn shared_edge(cur: &LatticeTriangle, e: u64) -> (LatticePoint, LatticePoint, La
     (sel(c, a), sel(b, c), sel(a, b))
 }
 
-/// Running exact box of the decoded vertices.
+/// A coordinate computed in `i64` as an `i32`: exact inside `0 ..= i32::MAX`
+/// (every valid coordinate), `-1` (outside every block box) otherwise, so
+/// an out-of-range value can never wrap into the box.
+#[inline(always)]
+fn coord(v: i64) -> i32 {
+    if v as u64 > i32::MAX as u64 {
+        -1
+    } else {
+        v as i32
+    }
+}
+
+#[inline(always)]
+fn point(v: [i64; 3]) -> LatticePoint {
+    [coord(v[0]), coord(v[1]), coord(v[2])]
+}
+
+/// Running exact box of a set of vertices.
 struct BoxAcc {
-    lo: [i64; 3],
-    hi: [i64; 3],
+    lo: [i32; 3],
+    hi: [i32; 3],
 }
 
 impl BoxAcc {
     fn new() -> BoxAcc {
         BoxAcc {
-            lo: [i64::MAX; 3],
-            hi: [i64::MIN; 3],
+            lo: [i32::MAX; 3],
+            hi: [i32::MIN; 3],
         }
     }
 
     #[inline(always)]
-    fn add(&mut self, v: [i64; 3]) -> LatticePoint {
+    fn add(&mut self, p: LatticePoint) -> LatticePoint {
         for k in 0..3 {
-            self.lo[k] = self.lo[k].min(v[k]);
-            self.hi[k] = self.hi[k].max(v[k]);
+            self.lo[k] = self.lo[k].min(p[k]);
+            self.hi[k] = self.hi[k].max(p[k]);
         }
-        [v[0] as i32, v[1] as i32, v[2] as i32]
+        p
     }
 
-    fn equals(&self, bbox: &[[i32; 3]; 2]) -> bool {
-        (0..3).all(|k| self.lo[k] == bbox[0][k] as i64 && self.hi[k] == bbox[1][k] as i64)
+    fn get(&self) -> [[i32; 3]; 2] {
+        [self.lo, self.hi]
     }
 }
 
+/// The exact box `[min, max]` of every vertex of `tris` (empty: `[MAX, MIN]`),
+/// in a form the compiler vectorises: the coordinates as one flat `i32`
+/// slice, four vertices (twelve coordinates, three per axis phase) per step.
+pub(crate) fn exact_box(tris: &[LatticeTriangle]) -> [[i32; 3]; 2] {
+    let flat: &[i32] = tris.as_flattened().as_flattened();
+    let mut lo = [i32::MAX; 12];
+    let mut hi = [i32::MIN; 12];
+    let mut chunks = flat.chunks_exact(12);
+    for c in &mut chunks {
+        for j in 0..12 {
+            lo[j] = lo[j].min(c[j]);
+            hi[j] = hi[j].max(c[j]);
+        }
+    }
+    for (j, &c) in chunks.remainder().iter().enumerate() {
+        lo[j] = lo[j].min(c);
+        hi[j] = hi[j].max(c);
+    }
+    let mut bb = [[i32::MAX; 3], [i32::MIN; 3]];
+    for j in 0..12 {
+        bb[0][j % 3] = bb[0][j % 3].min(lo[j]);
+        bb[1][j % 3] = bb[1][j % 3].max(hi[j]);
+    }
+    bb
+}
+
 /// Checks the end of the payload: fewer than 8 bits left, all zero, then the
-/// box; returns the payload bits used.
-fn finish(r: &WordBits, bx: &BoxAcc, ctx: &BlockContext) -> Result<u64, Fallback> {
+/// exact box of the decoded triangles (`bases`: the box of corners 0 and 1
+/// of every strip's base triangle; every other vertex is corner 2 of some
+/// triangle); returns the payload bits used.
+fn finish(
+    r: &WordBits,
+    out: &[LatticeTriangle],
+    mut bases: BoxAcc,
+    ctx: &BlockContext,
+) -> Result<u64, Fallback> {
     let len_bits = r.len_bytes as u64 * 8;
     if r.pos > len_bits {
         return Err(Fallback);
     }
     let rest = len_bits - r.pos;
-    if rest >= 8 || r.peek() & mask(rest as u32) != 0 || !bx.equals(&ctx.bbox) {
+    if rest >= 8 || r.peek() & mask(rest as u32) != 0 {
+        return Err(Fallback);
+    }
+    for t in out {
+        bases.add(t[2]);
+    }
+    if bases.get() != ctx.bbox {
         return Err(Fallback);
     }
     Ok(r.pos)
@@ -161,6 +218,31 @@ fn strip_len(r: &mut WordBits, ctx: &BlockContext, left: usize) -> Result<usize,
     Ok(len)
 }
 
+/// Calls `$f::<W>` with the const width `W = $w` for the common widths
+/// 2..=16 (constant shifts and masks), `$f::<0>` (run-time width) otherwise.
+macro_rules! dispatch_width {
+    ($w:expr, $f:ident, $($arg:expr),*) => {
+        match $w {
+            2 => $f::<2>($($arg),*),
+            3 => $f::<3>($($arg),*),
+            4 => $f::<4>($($arg),*),
+            5 => $f::<5>($($arg),*),
+            6 => $f::<6>($($arg),*),
+            7 => $f::<7>($($arg),*),
+            8 => $f::<8>($($arg),*),
+            9 => $f::<9>($($arg),*),
+            10 => $f::<10>($($arg),*),
+            11 => $f::<11>($($arg),*),
+            12 => $f::<12>($($arg),*),
+            13 => $f::<13>($($arg),*),
+            14 => $f::<14>($($arg),*),
+            15 => $f::<15>($($arg),*),
+            16 => $f::<16>($($arg),*),
+            _ => $f::<0>($($arg),*),
+        }
+    };
+}
+
 /// Fast decoder of a paper payload (format-spec §6); `out` is cleared.
 pub(crate) fn paper(
     n_vertex: u32,
@@ -171,36 +253,59 @@ pub(crate) fn paper(
     out: &mut Vec<LatticeTriangle>,
     stats: &mut BlockStats,
 ) -> Result<u64, Fallback> {
-    let mut r = WordBits::new(buf, len_bytes)?;
-    let total = ctx.triangle_count as usize;
-    out.clear();
-    out.reserve(total);
-    let wo = offset_bits;
-    let rec = 1 + 3 * wo;
-    if wo == 0 || wo > 31 || n_vertex == 0 || n_vertex > 31 {
+    if !(2..=31).contains(&offset_bits) || !(1..=31).contains(&n_vertex) {
         return Err(Fallback);
     }
+    let r = WordBits::new(buf, len_bytes)?;
+    dispatch_width!(
+        offset_bits,
+        paper_w,
+        n_vertex,
+        offset_bits,
+        ctx,
+        r,
+        out,
+        stats
+    )
+}
+
+/// [`paper`] with the component width `WO` known at compile time (0: use
+/// `wo_run`).
+#[inline(never)]
+fn paper_w<const WO: u32>(
+    n_vertex: u32,
+    wo_run: u32,
+    ctx: &BlockContext,
+    mut r: WordBits,
+    out: &mut Vec<LatticeTriangle>,
+    stats: &mut BlockStats,
+) -> Result<u64, Fallback> {
+    let wo = if WO == 0 { wo_run } else { WO };
+    let total = ctx.triangle_count as usize;
+    out.clear();
+    out.resize(total, [[0; 3]; 3]);
+    let rec = 1 + 3 * wo;
     let sentinel = -(1i64 << (wo - 1));
-    let mut bx = BoxAcc::new();
-    let abs = |r: &mut WordBits| -> [i64; 3] {
-        [
+    let abs = |r: &mut WordBits| -> LatticePoint {
+        point([
             r.get(n_vertex) as i64,
             r.get(n_vertex) as i64,
             r.get(n_vertex) as i64,
-        ]
+        ])
     };
-    while out.len() < total {
-        let len = strip_len(&mut r, ctx, total - out.len())?;
+    let mut bases = BoxAcc::new();
+    let (mut done, mut escapes) = (0usize, 0u32);
+    while done < total {
+        let len = strip_len(&mut r, ctx, total - done)?;
         stats.strips += 1;
-        let base = [
-            bx.add(abs(&mut r)),
-            bx.add(abs(&mut r)),
-            bx.add(abs(&mut r)),
-        ];
-        stats.new_vertices += 3;
-        out.push(base);
+        let base = [abs(&mut r), abs(&mut r), abs(&mut r)];
+        bases.add(base[0]);
+        bases.add(base[1]);
+        let dst = &mut out[done..done + len];
+        done += len;
+        dst[0] = base;
         let mut cur = base;
-        for _ in 1..len {
+        for slot in dst[1..].iter_mut() {
             let (edge, d) = if rec <= PEEK_BITS {
                 let w = r.peek();
                 r.skip(rec);
@@ -221,21 +326,18 @@ pub(crate) fn paper(
                 if d[1] != 0 || d[2] != 0 {
                     return Err(Fallback);
                 }
-                stats.escapes += 1;
-                bx.add(abs(&mut r))
+                escapes += 1;
+                abs(&mut r)
             } else {
-                bx.add([
-                    t0[0] as i64 + d[0],
-                    t0[1] as i64 + d[1],
-                    t0[2] as i64 + d[2],
-                ])
+                point([0, 1, 2].map(|k| t0[k] as i64 + d[k]))
             };
-            stats.new_vertices += 1;
             cur = [t0, t1, v];
-            out.push(cur);
+            *slot = cur;
         }
     }
-    finish(&r, &bx, ctx)
+    stats.new_vertices += 2 * stats.strips + total as u32;
+    stats.escapes += escapes;
+    finish(&r, out, bases, ctx)
 }
 
 /// Fast decoder of a compact payload (format-spec §7); `out` is cleared,
@@ -248,21 +350,35 @@ pub(crate) fn compact(
     list: &mut Vec<LatticePoint>,
     stats: &mut BlockStats,
 ) -> Result<u64, Fallback> {
-    let mut r = WordBits::new(buf, len_bytes)?;
+    let w = ctx.widths;
+    if !(2..=31).contains(&w.resid) || w.base > 31 || w.index > 32 {
+        return Err(Fallback);
+    }
+    let r = WordBits::new(buf, len_bytes)?;
+    dispatch_width!(w.resid, compact_w, ctx, r, out, list, stats)
+}
+
+/// [`compact`] with the residual width `WR` known at compile time (0: the
+/// block's `w_resid`).
+#[inline(never)]
+fn compact_w<const WR: u32>(
+    ctx: &BlockContext,
+    mut r: WordBits,
+    out: &mut Vec<LatticeTriangle>,
+    list: &mut Vec<LatticePoint>,
+    stats: &mut BlockStats,
+) -> Result<u64, Fallback> {
     let total = ctx.triangle_count as usize;
     out.clear();
-    out.reserve(total);
+    out.resize(total, [[0; 3]; 3]);
     list.clear();
     list.reserve(total + 2);
     let w = ctx.widths;
-    let (wr, wb, wi) = (w.resid, w.base, w.index);
-    if !(2..=31).contains(&wr) || wb > 32 || wi > 32 {
-        return Err(Fallback);
-    }
+    let wr = if WR == 0 { w.resid } else { WR };
+    let (wb, wi) = (w.base, w.index);
     let sentinel = -(1i64 << (wr - 1));
     let lo = ctx.bbox[0].map(|c| c as i64);
     let pred_rec = 2 + 3 * wr;
-    let mut bx = BoxAcc::new();
     let mut last: i64 = 0;
     // The vertex after a reuse flag of 1 (near or explicit index).
     let reuse = |r: &mut WordBits, last: &mut i64, list: &[LatticePoint]| {
@@ -280,8 +396,8 @@ pub(crate) fn compact(
             .and_then(|i| list.get(i).copied())
             .ok_or(Fallback)
     };
-    let absolute = |r: &mut WordBits, bx: &mut BoxAcc, list: &mut Vec<LatticePoint>| {
-        let p = bx.add([
+    let absolute = |r: &mut WordBits, list: &mut Vec<LatticePoint>| {
+        let p = point([
             lo[0] + r.get(wb) as i64,
             lo[1] + r.get(wb) as i64,
             lo[2] + r.get(wb) as i64,
@@ -289,28 +405,32 @@ pub(crate) fn compact(
         list.push(p);
         p
     };
-    while out.len() < total {
-        let len = strip_len(&mut r, ctx, total - out.len())?;
+    let mut bases = BoxAcc::new();
+    let (mut done, mut escapes) = (0usize, 0u32);
+    while done < total {
+        let len = strip_len(&mut r, ctx, total - done)?;
         stats.strips += 1;
         let mut base = [[0i32; 3]; 3];
         for v in &mut base {
             *v = if r.get(1) == 1 {
                 reuse(&mut r, &mut last, list)?
             } else {
-                stats.new_vertices += 1;
-                absolute(&mut r, &mut bx, list)
+                absolute(&mut r, list)
             };
         }
-        out.push(base);
+        bases.add(base[0]);
+        bases.add(base[1]);
+        let dst = &mut out[done..done + len];
+        done += len;
+        dst[0] = base;
         let mut cur = base;
-        for _ in 1..len {
+        for slot in dst[1..].iter_mut() {
             let word = r.peek();
             let (next0, next1, o) = shared_edge(&cur, word);
             let v = if (word >> 1) & 1 == 1 {
                 r.skip(2);
                 reuse(&mut r, &mut last, list)?
             } else {
-                stats.new_vertices += 1;
                 let d = if pred_rec <= PEEK_BITS {
                     r.skip(pred_rec);
                     [
@@ -326,19 +446,134 @@ pub(crate) fn compact(
                     if d[1] != 0 || d[2] != 0 {
                         return Err(Fallback);
                     }
-                    stats.escapes += 1;
-                    absolute(&mut r, &mut bx, list)
+                    escapes += 1;
+                    absolute(&mut r, list)
                 } else {
-                    let q = bx.add([0, 1, 2].map(|k| {
-                        next0[k] as i64 + next1[k] as i64 - o[k] as i64 + d[k]
-                    }));
+                    let q = point(
+                        [0, 1, 2].map(|k| next0[k] as i64 + next1[k] as i64 - o[k] as i64 + d[k]),
+                    );
                     list.push(q);
                     q
                 }
             };
             cur = [next0, next1, v];
-            out.push(cur);
+            *slot = cur;
         }
     }
-    finish(&r, &bx, ctx)
+    stats.new_vertices += list.len() as u32;
+    stats.escapes += escapes;
+    finish(&r, out, bases, ctx)
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use crate::block::{decode_both, encode_block, BlockContext, RecordHeader, BLOCK_HEADER_BYTES};
+    use crate::header::{Header, Profile, Transport};
+    use crate::lattice::Lattice;
+    use crate::strip::{LatticeStrip, StripEdge, StripStep};
+
+    fn header(profile: Profile, n_vertex: u32, offset_bits: u32) -> Header {
+        Header {
+            profile,
+            transport: Transport::Raw,
+            lattice: Lattice {
+                origin_m: [0.0; 3],
+                dl_m: 1e-3,
+            },
+            n_vertex,
+            paper_offset_bits: match profile {
+                Profile::Paper => offset_bits,
+                Profile::Compact => 0,
+            },
+            max_block_triangles: 1024,
+            lmax_m: 0.025,
+            m: 25.0,
+            l_ts_m: 1.0,
+            view: None,
+        }
+    }
+
+    /// Strips of a random walk on a small lattice region (so vertices
+    /// repeat, exercising reuse) with occasional long jumps (escapes).
+    /// Per strip: a seed of the base triangle, and (control, offset) steps.
+    type Spec = Vec<(u32, Vec<(bool, [i32; 3])>)>;
+
+    fn strips(spec: &Spec, span: i32) -> Vec<LatticeStrip> {
+        let clamp = |v: i32| v.rem_euclid(span);
+        spec.iter()
+            .map(|(seed, steps)| {
+                let s = *seed as i32;
+                let a = [clamp(s), clamp(s / 7), clamp(s / 49)];
+                let b = [clamp(a[0] + 1), a[1], a[2]];
+                let c = [a[0], clamp(a[1] + 1), clamp(a[2] + 1)];
+                let mut cur = [a, b, c];
+                let steps = steps
+                    .iter()
+                    .map(|&(e, d)| {
+                        let edge = if e { StripEdge::CA } else { StripEdge::BC };
+                        let t0 = cur[0];
+                        let vertex = [0, 1, 2].map(|k| clamp(t0[k] + d[k]));
+                        cur = crate::strip::next_triangle(&cur, edge, vertex);
+                        StripStep { edge, vertex }
+                    })
+                    .collect();
+                LatticeStrip {
+                    base: [a, b, c],
+                    steps,
+                }
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        /// The fast decoder accepts exactly the payloads the checked
+        /// decoder accepts, with the same triangles and statistics, on
+        /// encoded blocks and on the same blocks with bits flipped
+        /// anywhere in the record header's box/widths or the payload.
+        #[test]
+        fn fast_and_checked_decoders_agree(
+            compact in any::<bool>(),
+            span_log in 2u32..12,
+            spec in proptest::collection::vec(
+                (any::<u32>(), proptest::collection::vec(
+                    (any::<bool>(), [-40i32..40, -40i32..40, -40i32..40]), 0..40)),
+                1..6),
+            flips in proptest::collection::vec(any::<u32>(), 0..4),
+        ) {
+            let span = 1i32 << span_log;
+            let profile = if compact { Profile::Compact } else { Profile::Paper };
+            let h = header(profile, span_log, 6);
+            let s = strips(&spec, span);
+            let (mut rec, _) = encode_block(&h, &s).expect("encodes");
+            let n = flips.len();
+            for (i, f) in flips.iter().enumerate() {
+                // The first flip may hit the box and widths (bytes 8..44).
+                let at = if i == 0 && n >= 3 {
+                    8 * 8 + (*f as usize % (36 * 8))
+                } else {
+                    BLOCK_HEADER_BYTES * 8 + (*f as usize % ((rec.len() - BLOCK_HEADER_BYTES) * 8))
+                };
+                rec[at / 8] ^= 1 << (at % 8);
+            }
+            let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
+            let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
+                return Ok(());
+            };
+            let payload = &rec[BLOCK_HEADER_BYTES..];
+            prop_assume!(payload.len() == rh.payload_bytes as usize);
+            let ctx = BlockContext {
+                triangle_count: rh.triangle_count,
+                bbox: rh.bbox,
+                widths: rh.widths,
+            };
+            let (checked, fast) = decode_both(&h, &ctx, payload);
+            if n == 0 {
+                prop_assert!(checked.is_some(), "an encoded block decodes");
+            }
+            prop_assert_eq!(checked, fast);
+        }
+    }
 }

@@ -15,7 +15,13 @@ fn main() {
     ];
     for (name, mesh, lmax) in &meshes {
         let mut base = None;
-        for scheme in [Scheme::Linear, Scheme::Pn, Scheme::PnAen, Scheme::Phong, Scheme::Arc] {
+        for scheme in [
+            Scheme::Linear,
+            Scheme::Pn,
+            Scheme::PnAen,
+            Scheme::Phong,
+            Scheme::Arc,
+        ] {
             let opts = SubdivOptions::new(*lmax).with_scheme(scheme);
             let t = Instant::now();
             let r = subdivide(mesh, &opts, None).expect("subdivides");

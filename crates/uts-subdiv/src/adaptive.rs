@@ -131,7 +131,7 @@ pub fn run(
         .iter()
         .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
     let target = target_length_m(lmax_m, max_abs);
-    if !(target > 0.0) {
+    if target.is_nan() || target <= 0.0 {
         return Err(SubdivError::BadLmax { lmax_m });
     }
     let plans: Vec<EdgePlan> = (0..prep.edges.edges.len())
@@ -139,6 +139,26 @@ pub fn run(
         .map(|e| plan_edge(scheme, edge_data(prep, e), target))
         .collect();
     let tris = &prep.mesh.triangles;
+    // A rigorous lower bound first, in O(T): no triangle with every edge at
+    // most the target is larger than the equilateral one, so the output
+    // has at least `area / ((sqrt 3 / 4) target^2)` triangles. Refusing on
+    // it never iterates over a huge lattice.
+    let area_m2: f64 = tris
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| prep.positions[i as usize]);
+            0.5 * (b - a).cross(c - a).length()
+        })
+        .sum();
+    let lower = (area_m2 / (3f64.sqrt() / 4.0 * target * target)).floor();
+    if lower > max_triangles as f64 {
+        return Err(SubdivError::TooManyTriangles {
+            predicted: lower.min(u64::MAX as f64) as u64,
+            exact: false,
+            limit: max_triangles,
+            lmax_m,
+        });
+    }
     let h_of = |t: usize| -> f64 {
         let s = prep.edges.tri_edges[t]
             .iter()
@@ -159,6 +179,7 @@ pub fn run(
     if predicted > max_triangles {
         return Err(SubdivError::TooManyTriangles {
             predicted,
+            exact: true,
             limit: max_triangles,
             lmax_m,
         });
@@ -259,6 +280,7 @@ pub fn run(
         if triangles.len() as u64 > max_triangles.saturating_add(max_triangles / 16 + 1024) {
             return Err(SubdivError::TooManyTriangles {
                 predicted: triangles.len() as u64,
+                exact: false,
                 limit: max_triangles,
                 lmax_m,
             });
@@ -281,7 +303,11 @@ struct Ctx<'a> {
 }
 
 impl Ctx<'_> {
-    fn chunk(&self, range: std::ops::Range<usize>, h_of: &(dyn Fn(usize) -> f64 + Sync)) -> ChunkOut {
+    fn chunk(
+        &self,
+        range: std::ops::Range<usize>,
+        h_of: &(dyn Fn(usize) -> f64 + Sync),
+    ) -> ChunkOut {
         let mut out = ChunkOut {
             points: Vec::new(),
             tris: Vec::new(),
@@ -351,12 +377,21 @@ impl Ctx<'_> {
             let flat = Flat::new(&p, self.target);
             let scheme = self.scheme;
             let eval = |b: [f64; 3]| interior_point(scheme, &ctx, b);
-            tessellate(&flat, counts, h_of(t), &ring_p, &eval, self.target, &mut tess);
+            tessellate(
+                &flat,
+                counts,
+                h_of(t),
+                &ring_p,
+                &eval,
+                self.target,
+                &mut tess,
+            );
             out.fixups += tess.fixups as u64;
             out.zipped += tess.zipped as u64;
             let base = out.points.len() as u32;
             let nb = ring_p.len() as u32;
-            out.points.extend(tess.interior_p.iter().map(|q| q.as_vec3()));
+            out.points
+                .extend(tess.interior_p.iter().map(|q| q.as_vec3()));
             for lt in &tess.triangles {
                 let pos = |i: u32| {
                     if i < nb {
@@ -417,7 +452,13 @@ mod bound_tests {
 
     #[test]
     fn every_edge_is_within_lmax_on_procedural_meshes() {
-        for scheme in [Scheme::Linear, Scheme::Arc, Scheme::Pn, Scheme::PnAen, Scheme::Phong] {
+        for scheme in [
+            Scheme::Linear,
+            Scheme::Arc,
+            Scheme::Pn,
+            Scheme::PnAen,
+            Scheme::Phong,
+        ] {
             for (name, m, l) in [
                 ("ico", procedural::icosahedron(), 0.11),
                 ("torus", procedural::torus(1.0, 0.3, 12, 6), 0.05),
@@ -436,4 +477,3 @@ mod bound_tests {
         }
     }
 }
-

@@ -135,12 +135,16 @@ pub enum SubdivError {
     },
     /// The output would exceed the triangle limit.
     #[error(
-        "subdividing to Lmax = {lmax_m} m would produce {predicted} triangles, over the limit \
-         of {limit}; raise --max-triangles or use a larger Lmax (a farther view)"
+        "subdividing to Lmax = {lmax_m} m would produce {} {predicted} triangles, over the \
+         limit of {limit}; raise --max-triangles or use a larger Lmax (a farther view)",
+        if *exact { "exactly" } else { "at least" }
     )]
     TooManyTriangles {
-        /// Predicted output triangles.
+        /// Predicted output triangles (exact, or a lower bound).
         predicted: u64,
+        /// True when `predicted` is the exact count, false for the area
+        /// lower bound (checked first, in time linear in the input).
+        exact: bool,
         /// The limit.
         limit: u64,
         /// Lmax, metres.
@@ -195,7 +199,9 @@ pub fn subdivide(
     progress: Option<Progress>,
 ) -> Result<Subdivided, SubdivError> {
     if !(opts.lmax_m.is_finite() && opts.lmax_m > 0.0) {
-        return Err(SubdivError::BadLmax { lmax_m: opts.lmax_m });
+        return Err(SubdivError::BadLmax {
+            lmax_m: opts.lmax_m,
+        });
     }
     input.validate()?;
     let t0 = Instant::now();
@@ -217,7 +223,13 @@ pub fn subdivide(
     let (mesh, gen) = if opts.scheme == Scheme::Loop {
         loop_scheme::run(&prep, opts.lmax_m, opts.max_triangles)?
     } else {
-        adaptive::run(&prep, opts.scheme, opts.lmax_m, opts.max_triangles, progress)?
+        adaptive::run(
+            &prep,
+            opts.scheme,
+            opts.lmax_m,
+            opts.max_triangles,
+            progress,
+        )?
     };
     let t2 = Instant::now();
     let m = report::measure(&mesh, opts.lmax_m);

@@ -70,7 +70,11 @@ pub fn loop_level(pos: &[DVec3], tris: &[[u32; 3]]) -> (Vec<DVec3>, Vec<[u32; 3]
         new_pos.push(match (bcount[v], valence[v]) {
             (0, 0) => p,
             (0, k) => {
-                let beta = if k == 3 { 3.0 / 16.0 } else { 3.0 / (8.0 * k as f64) };
+                let beta = if k == 3 {
+                    3.0 / 16.0
+                } else {
+                    3.0 / (8.0 * k as f64)
+                };
                 p * (1.0 - k as f64 * beta) + sum[v] * beta
             }
             (2, _) => p * 0.75 + bsum[v] * 0.125,
@@ -113,6 +117,7 @@ pub fn run(
         if next > max_triangles {
             return Err(SubdivError::TooManyTriangles {
                 predicted: next,
+                exact: true,
                 limit: max_triangles,
                 lmax_m,
             });

@@ -140,30 +140,29 @@ pub fn prepare(input: &Mesh, source: NormalSource, crease_angle_rad: f64) -> Pre
         }
     }
     let mut group_sum = vec![DVec3::ZERO; 3 * nt];
-    for t in 0..nt {
-        let tri = mesh.triangles[t];
+    for (t, (tri, fu)) in mesh.triangles.iter().zip(&funit).enumerate() {
         let p = tri.map(|i| positions[i as usize]);
         for k in 0..3 {
             let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
             let ang = a.angle_between(b);
             let w = if ang.is_finite() { ang } else { 0.0 };
             let r = find(&mut parent, (3 * t + k) as u32) as usize;
-            group_sum[r] += funit[t] * w;
+            group_sum[r] += *fu * w;
         }
     }
     let mut computed = vec![[DVec3::ZERO; 3]; nt];
-    for t in 0..nt {
-        for k in 0..3 {
+    for (t, (out, fu)) in computed.iter_mut().zip(&funit).enumerate() {
+        for (k, slot) in out.iter_mut().enumerate() {
             let r = find(&mut parent, (3 * t + k) as u32) as usize;
             let mut n = group_sum[r].normalize_or_zero();
             if n == DVec3::ZERO {
-                n = funit[t];
+                n = *fu;
             }
             if n == DVec3::ZERO {
                 n = DVec3::Z;
                 stats.orphan_normals += 1;
             }
-            computed[t][k] = n;
+            *slot = n;
         }
     }
 
@@ -225,7 +224,9 @@ pub fn prepare(input: &Mesh, source: NormalSource, crease_angle_rad: f64) -> Pre
 /// If `v` is not a corner of `tri`.
 #[inline]
 pub fn corner_of(tri: &[u32; 3], v: u32) -> usize {
-    tri.iter().position(|&x| x == v).expect("vertex of triangle")
+    tri.iter()
+        .position(|&x| x == v)
+        .expect("vertex of triangle")
 }
 
 /// The normal an edge curve uses at an endpoint where the two sides give

@@ -30,8 +30,9 @@ pub fn edge_point(p0: DVec3, n0: DVec3, p1: DVec3, n1: DVec3, t: f64) -> DVec3 {
 #[inline]
 pub fn patch_point(p: &[DVec3; 3], n: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
     let q = p[0] * b[0] + p[1] * b[1] + p[2] * b[2];
-    let proj =
-        project(q, p[0], n[0]) * b[0] + project(q, p[1], n[1]) * b[1] + project(q, p[2], n[2]) * b[2];
+    let proj = project(q, p[0], n[0]) * b[0]
+        + project(q, p[1], n[1]) * b[1]
+        + project(q, p[2], n[2]) * b[2];
     q * (1.0 - SHAPE_FACTOR) + proj * SHAPE_FACTOR
 }
 

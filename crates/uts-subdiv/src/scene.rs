@@ -238,7 +238,9 @@ pub fn plan_object(
     let dmin = dmin.max(near);
     let scheme = match &obj.scheme {
         None => Scheme::default(),
-        Some(s) => s.parse().map_err(|e: crate::UnknownScheme| err(e.to_string()))?,
+        Some(s) => s
+            .parse()
+            .map_err(|e: crate::UnknownScheme| err(e.to_string()))?,
     };
     let base = path.parent().unwrap_or(Path::new("."));
     Ok(ObjectPlan {
@@ -292,7 +294,11 @@ camera_path = [[0.0, 0.0, 5.0], [10.0, 0.0, 5.0]]
         assert_eq!(a.output, PathBuf::from("/s/a.ply"));
         let b = plan_object(&s, p, &s.objects[1], &m).unwrap();
         // The path passes 5 m above the centre, so above the top of the box.
-        assert!((b.dmin_m - (5.0 - m.bounds().max[2])).abs() < 1e-9, "{}", b.dmin_m);
+        assert!(
+            (b.dmin_m - (5.0 - m.bounds().max[2])).abs() < 1e-9,
+            "{}",
+            b.dmin_m
+        );
     }
 
     #[test]

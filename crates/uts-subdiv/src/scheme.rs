@@ -21,7 +21,7 @@ use glam::DVec3;
 use crate::{arc, linear, phong, pn, pn_aen};
 
 /// A subdivision scheme.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 #[non_exhaustive]
 pub enum Scheme {
@@ -39,16 +39,11 @@ pub enum Scheme {
     /// Circular-arc edges and side-vertex interior: reproduces circles and
     /// spheres from point-normal pairs. The default (it wins the accuracy
     /// chart, docs/subdivision.md).
+    #[default]
     Arc,
     /// Loop subdivision (topology-based, approximating), uniform levels
     /// until every edge is at most Lmax: a baseline, not adaptive.
     Loop,
-}
-
-impl Default for Scheme {
-    fn default() -> Self {
-        Scheme::Arc
-    }
 }
 
 impl Scheme {

@@ -106,15 +106,21 @@ fn lattice_inset(flat: &Flat, h: f64, d: f64, mut f: impl FnMut(DVec2)) {
     let q = flat.q.map(|p| inc + (p - inc) * s);
     // An equilateral lattice with rows parallel to the longest side of the
     // inset triangle, centred on it.
-    let lens = [(q[1] - q[0]).length(), (q[2] - q[1]).length(), (q[0] - q[2]).length()];
-    let k = (0..3).max_by(|&i, &j| lens[i].total_cmp(&lens[j])).unwrap_or(0);
+    let lens = [
+        (q[1] - q[0]).length(),
+        (q[2] - q[1]).length(),
+        (q[0] - q[2]).length(),
+    ];
+    let k = (0..3)
+        .max_by(|&i, &j| lens[i].total_cmp(&lens[j]))
+        .unwrap_or(0);
     let (b0, b1, apex) = (q[k], q[(k + 1) % 3], q[(k + 2) % 3]);
     let base = lens[k];
     let u = (b1 - b0) / base;
     let v = DVec2::new(-u.y, u.x);
     let ax = (apex - b0).dot(u);
     let height = (apex - b0).dot(v);
-    if !(height > 0.0) {
+    if height.is_nan() || height <= 0.0 {
         return;
     }
     let dy = 0.866_025_403_784_438_6 * h;
@@ -143,14 +149,13 @@ fn lattice_inset(flat: &Flat, h: f64, d: f64, mut f: impl FnMut(DVec2)) {
     }
 }
 
-
 /// Calls `f` with every interior point of `flat` for edge counts `counts`
 /// and spacing `h`: first the boundary layer (one point per ring segment,
 /// at the apex of the equilateral triangle standing on it, dropped near the
 /// other sides and where two sides' layers meet), then the lattice inside
 /// it (dropped near layer points).
 pub fn interior_points(flat: &Flat, counts: [u32; 3], h: f64, mut f: impl FnMut(DVec2)) {
-    if is_degenerate(flat) || !(h > 0.0) {
+    if is_degenerate(flat) || h.is_nan() || h <= 0.0 {
         return;
     }
     const APEX: f64 = 0.866_025_403_784_438_6;
@@ -175,7 +180,10 @@ pub fn interior_points(flat: &Flat, counts: [u32; 3], h: f64, mut f: impl FnMut(
         let off = APEX * sp[k].min(h);
         for i in 0..counts[k] {
             let p = q[k] + dir[k] * (sp[k] * (i as f64 + 0.5)) + nu[k] * off;
-            let others = (0..3).filter(|&j| j != k).map(|j| dist(p, j)).fold(f64::INFINITY, f64::min);
+            let others = (0..3)
+                .filter(|&j| j != k)
+                .map(|j| dist(p, j))
+                .fold(f64::INFINITY, f64::min);
             let mut keep = others >= layer_gap * off;
             if keep && others < 2.0 * h {
                 if near_corner.iter().any(|c| c.distance(p) < min_sep) {
@@ -228,7 +236,11 @@ pub fn lattice_count(flat: &Flat, counts: [u32; 3], h: f64) -> usize {
 /// `B + 2 I - 2` (zipped triangles have `I = 0`).
 pub fn predicted_triangles(flat: &Flat, counts: [u32; 3], h: f64) -> u64 {
     let b: u64 = counts.iter().map(|&c| c as u64).sum();
-    let i = if is_degenerate(flat) { 0 } else { lattice_count(flat, counts, h) as u64 };
+    let i = if is_degenerate(flat) {
+        0
+    } else {
+        lattice_count(flat, counts, h) as u64
+    };
     let lattice = b + 2 * i - 2;
     match uniform_level(counts) {
         Some(n) if !is_degenerate(flat) => n as u64 * n as u64,
@@ -268,7 +280,11 @@ fn uniform_grid(
     };
     for j in 1..n {
         for i in 1..(n - j) {
-            let bc = [(n - i - j) as f64 / n as f64, i as f64 / n as f64, j as f64 / n as f64];
+            let bc = [
+                (n - i - j) as f64 / n as f64,
+                i as f64 / n as f64,
+                j as f64 / n as f64,
+            ];
             out.interior.push(bc);
             out.interior_p.push(eval(bc));
         }
@@ -284,19 +300,21 @@ fn uniform_grid(
         for i in 0..(n - j) {
             out.triangles.push([id(i, j), id(i + 1, j), id(i, j + 1)]);
             if i + j + 1 < n {
-                out.triangles.push([id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
+                out.triangles
+                    .push([id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)]);
             }
         }
     }
-    out.triangles.iter().all(|t| {
-        (0..3).all(|k| pos(t[k], out).distance(pos(t[(k + 1) % 3], out)) <= target_m)
-    })
+    out.triangles
+        .iter()
+        .all(|t| (0..3).all(|k| pos(t[k], out).distance(pos(t[(k + 1) % 3], out)) <= target_m))
 }
 
 fn is_degenerate(flat: &Flat) -> bool {
     let [a, b, c] = flat.q;
     let longest = (b - a).length().max((c - b).length()).max((a - c).length());
-    !(flat.area2() > 1e-9 * longest * longest)
+    let a = flat.area2();
+    a.is_nan() || a <= 1e-9 * longest * longest
 }
 
 /// Reusable output of [`tessellate`].
@@ -417,9 +435,11 @@ fn delaunay(
     let n0 = pts.len();
     let cons: Vec<[usize; 2]> = (0..b).map(|r| [r, (r + 1) % b]).collect();
     let mut conflict = false;
-    let Ok(mut cdt) = ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(
-        pts, cons, |_| conflict = true,
-    ) else {
+    let Ok(mut cdt) =
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, cons, |_| {
+            conflict = true
+        })
+    else {
         return false;
     };
     if conflict || cdt.num_vertices() != n0 {
@@ -475,7 +495,9 @@ fn delaunay(
                 continue;
             }
             let p2 = t.map(|i| {
-                let p = cdt.vertex(spade::handles::FixedVertexHandle::from_index(i as usize)).position();
+                let p = cdt
+                    .vertex(spade::handles::FixedVertexHandle::from_index(i as usize))
+                    .position();
                 DVec2::new(p.x, p.y)
             });
             if round >= CIRCUMCENTRE_ROUNDS {
@@ -503,8 +525,16 @@ fn delaunay(
         if cands.is_empty() {
             break;
         }
-        cands.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.x.total_cmp(&y.1.x)).then(x.1.y.total_cmp(&y.1.y)));
-        let sep = if round >= CIRCUMCENTRE_ROUNDS { 0.0 } else { REFINE_SEPARATION * h };
+        cands.sort_by(|x, y| {
+            y.0.total_cmp(&x.0)
+                .then(x.1.x.total_cmp(&y.1.x))
+                .then(x.1.y.total_cmp(&y.1.y))
+        });
+        let sep = if round >= CIRCUMCENTRE_ROUNDS {
+            0.0
+        } else {
+            REFINE_SEPARATION * h
+        };
         let mut placed: Vec<DVec2> = Vec::new();
         for &(_, m) in &cands {
             if sep > 0.0 && placed.iter().any(|p| p.distance(m) < sep) {
@@ -622,7 +652,11 @@ mod tests {
     fn equilateral_triangle_is_near_ideal() {
         let s = 9.99;
         let flat = Flat {
-            q: [DVec2::ZERO, DVec2::new(s, 0.0), DVec2::new(s / 2.0, s * 0.75f64.sqrt())],
+            q: [
+                DVec2::ZERO,
+                DVec2::new(s, 0.0),
+                DVec2::new(s / 2.0, s * 0.75f64.sqrt()),
+            ],
         };
         let t = check(flat, [10, 10, 10], 0.99);
         // The ideal count (19) is 99.8 here; the lattice anchored on the
@@ -630,17 +664,53 @@ mod tests {
         assert_eq!(t.triangles.len(), 100);
     }
 
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(48))]
+        /// Any triangle shape and its ceiling counts: conforming ring,
+        /// manifold interior, exact count, every edge within the target.
+        #[test]
+        fn random_triangles_conform(
+            l in 0.5f64..14.0,
+            cx in 0.05f64..0.95,
+            cy in 0.02f64..1.2,
+        ) {
+            let flat = Flat { q: [DVec2::ZERO, DVec2::new(l, 0.0), DVec2::new(l * cx, l * cy)] };
+            let counts = [0, 1, 2].map(|k| ((flat.q[(k + 1) % 3] - flat.q[k]).length().ceil() as u32).max(1));
+            let t = check(flat, counts, 0.93);
+            let ring = ring(&flat, counts);
+            let pos = |i: u32| if (i as usize) < ring.len() { ring[i as usize] } else { t.interior_p[i as usize - ring.len()] };
+            for tri in &t.triangles {
+                for k in 0..3 {
+                    let d = pos(tri[k]).distance(pos(tri[(k + 1) % 3]));
+                    proptest::prop_assert!(d <= 1.0 + 1e-12 || t.zipped, "edge {d}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn big_triangles_need_few_refinement_points() {
         let s = 59.5;
         let flat = Flat {
-            q: [DVec2::ZERO, DVec2::new(s, 0.0), DVec2::new(s * 0.4, s * 0.8)],
+            q: [
+                DVec2::ZERO,
+                DVec2::new(s, 0.0),
+                DVec2::new(s * 0.4, s * 0.8),
+            ],
         };
         let counts = [0, 1, 2].map(|k| (flat.q[(k + 1) % 3] - flat.q[k]).length().ceil() as u32);
         let t = check(flat, counts, 0.93);
         let ideal = flat.area2() * 0.5 / (3f64.sqrt() / 4.0);
-        eprintln!("tris {} ideal {ideal} fixups {}", t.triangles.len(), t.fixups);
-        assert!((t.triangles.len() as f64) < 1.5 * ideal, "{} vs {ideal}", t.triangles.len());
+        eprintln!(
+            "tris {} ideal {ideal} fixups {}",
+            t.triangles.len(),
+            t.fixups
+        );
+        assert!(
+            (t.triangles.len() as f64) < 1.5 * ideal,
+            "{} vs {ideal}",
+            t.triangles.len()
+        );
     }
 
     #[test]

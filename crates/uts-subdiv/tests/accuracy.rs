@@ -27,9 +27,18 @@ fn torus_error(p: DVec3) -> f64 {
 fn icosahedron_radial_error_per_scheme() {
     let ico = procedural::icosahedron();
     let mut errs = Vec::new();
-    for s in [Scheme::Linear, Scheme::Pn, Scheme::PnAen, Scheme::Phong, Scheme::Arc] {
+    for s in [
+        Scheme::Linear,
+        Scheme::Pn,
+        Scheme::PnAen,
+        Scheme::Phong,
+        Scheme::Arc,
+    ] {
         let e = max_radial_error(&run(&ico, 0.05, s).mesh);
-        eprintln!("icosahedron, Lmax 0.05: {s} max radial error {:.3} %", 100.0 * e);
+        eprintln!(
+            "icosahedron, Lmax 0.05: {s} max radial error {:.3} %",
+            100.0 * e
+        );
         errs.push(e);
     }
     // Reference figures of the issue: flat 20.5 %, PN 5.9 %, Phong 2.7 %.
@@ -122,7 +131,9 @@ fn plain_pn_cracks_at_split_normals_and_crack_free_schemes_do_not() {
     for i in 0..8 {
         let a = std::f32::consts::TAU * (i as f32 + 0.5) / 8.0;
         let on_rim = arc.positions.iter().any(|p| {
-            p.z == 1.0 && (p.y.atan2(p.x) - a).abs() < 0.02 && (p.truncate().length() - 1.0).abs() < 1e-5
+            p.z == 1.0
+                && (p.y.atan2(p.x) - a).abs() < 0.02
+                && (p.truncate().length() - 1.0).abs() < 1e-5
         }) || arc.positions.iter().any(|p| {
             p.z == 1.0
                 && ((p.y.atan2(p.x) + std::f32::consts::TAU) - a).abs() < 0.02
@@ -171,12 +182,29 @@ fn triangle_limit_is_checked_before_allocation() {
     )
     .unwrap_err();
     match e {
-        SubdivError::TooManyTriangles { predicted, limit, .. } => {
+        SubdivError::TooManyTriangles {
+            predicted, limit, ..
+        } => {
             assert!(predicted > 1_000_000_000, "{predicted}");
             assert_eq!(limit, 1_000_000);
         }
         other => panic!("{other}"),
     }
+    // Just below the exact prediction: refused with the exact count.
+    let ok = run(&ico, 0.05, Scheme::Linear);
+    let exact = ok.report.predicted_triangles;
+    let e = subdivide(
+        &ico,
+        &SubdivOptions::new(0.05)
+            .with_scheme(Scheme::Linear)
+            .with_max_triangles(exact - 1),
+        None,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, SubdivError::TooManyTriangles { predicted, exact: true, .. } if predicted == exact),
+        "{e}"
+    );
     assert!(matches!(
         subdivide(&ico, &SubdivOptions::new(f64::NAN), None),
         Err(SubdivError::BadLmax { .. })
@@ -236,8 +264,14 @@ fn degenerate_and_needle_triangles_are_handled() {
 #[test]
 fn conforming_and_deterministic_across_thread_counts() {
     let t = procedural::torus(1.0, 0.3, 10, 5);
-    let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-    let three = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let three = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
     let a = one.install(|| run(&t, 0.02, Scheme::Arc).mesh);
     let b = three.install(|| run(&t, 0.02, Scheme::Arc).mesh);
     assert_eq!(a, b);

@@ -110,6 +110,9 @@ struct Output<'a> {
     output: String,
     /// `subdivided` or `copied` (already satisfies (1)).
     action: &'static str,
+    /// Lmax used, metres (also in the report when subdivided).
+    #[serde(skip)]
+    lmax_used_m: f64,
     lmax_source: LmaxSource,
     #[serde(flatten)]
     report: Option<&'a SubdivReport>,
@@ -182,8 +185,8 @@ fn subdivide(
 fn print_text(o: &Output) {
     match o.report {
         None => println!(
-            "{} already satisfies Lmax = {:.6} m: copied to {}",
-            o.input, 0.0, o.output
+            "{} already satisfies Lmax = {:.6e} m: copied to {}",
+            o.input, o.lmax_used_m, o.output
         ),
         Some(r) => {
             println!(
@@ -232,7 +235,9 @@ pub fn run(args: Args) -> CmdResult {
         return run_scene(&args, scene);
     }
     let (Some(input), Some(output)) = (&args.input, &args.output) else {
-        return Err(CmdError::Input("give INPUT and -o OUTPUT, or --scene".into()));
+        return Err(CmdError::Input(
+            "give INPUT and -o OUTPUT, or --scene".into(),
+        ));
     };
     let (mesh, read_s) = read(input)?;
     let (lmax_m, source) = match args.lmax {
@@ -250,9 +255,13 @@ pub fn run(args: Args) -> CmdResult {
                 .iter()
                 .map(|p| p.as_dvec3().to_array())
                 .collect();
-            let size = uts_view::ObjectSize::from_points(&pts, mesh.area_m2()).ok_or_else(|| {
-                CmdError::Input(format!("{}: no finite vertex to size the object", input.display()))
-            })?;
+            let size =
+                uts_view::ObjectSize::from_points(&pts, mesh.area_m2()).ok_or_else(|| {
+                    CmdError::Input(format!(
+                        "{}: no finite vertex to size the object",
+                        input.display()
+                    ))
+                })?;
             let profile = args.view.resolve(Some(size.l_ts_m))?;
             let dmin = profile.dmin_or_fit_m(size.l_ts_m);
             (
@@ -274,6 +283,7 @@ pub fn run(args: Args) -> CmdResult {
         input: input.display().to_string(),
         output: output.display().to_string(),
         action: "subdivided",
+        lmax_used_m: lmax_m,
         lmax_source: source,
         report: Some(&result.report),
         read_s,
@@ -341,6 +351,7 @@ fn run_scene(args: &Args, path: &Path) -> CmdResult {
                 input: plan.mesh.display().to_string(),
                 output: plan.output.display().to_string(),
                 action: if ri.is_some() { "subdivided" } else { "copied" },
+                lmax_used_m: plan.lmax_m,
                 lmax_source: LmaxSource {
                     from: "scene",
                     dmin_m: Some(plan.dmin_m),
@@ -364,9 +375,7 @@ fn run_scene(args: &Args, path: &Path) -> CmdResult {
                 "object {}: Dmin {:.4} m, Lmax {:.6e} m, {}",
                 o.name, o.dmin_m, o.lmax_m, o.out.action
             );
-            if o.out.report.is_some() {
-                print_text(&o.out);
-            }
+            print_text(&o.out);
         }
     }
     Ok(ExitCode::SUCCESS)
