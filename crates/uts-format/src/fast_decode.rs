@@ -8,9 +8,10 @@
 //! when a vertex lies outside the stored box or when the exact box of the
 //! decoded vertices differs from it; both together say "the exact box of the
 //! decoded vertices equals the stored box", which is what is checked here
-//! once per block after the decode loop ([`finish`]). Coordinates are computed in `i64` (no overflow: inputs
-//! are `i32`, residuals at most 31 bits) and stored as `-1` when they do not
-//! fit `0..=i32::MAX` ([`coord`]), so no value wraps into the box.
+//! once per block after the decode loop ([`finish`]). Coordinates are
+//! computed in `i64` (no overflow: inputs are `i32`, residuals at most 31
+//! bits) and stored as `-1` when they do not fit `0..=i32::MAX` ([`coord`]),
+//! so no value wraps into the box.
 //!
 //! On any failure the fast decoder returns [`Fallback`] and the caller
 //! decodes the block again with the checked decoder, which reports the
@@ -24,10 +25,12 @@
 //! least 57 valid payload bits; a whole record (paper: `1 + 3 w` bits,
 //! compact: up to `2 + 3 w_resid` bits) is extracted from one word when it
 //! fits. Component widths 2..=16 are compile-time constants
-//! (`dispatch_width!`), so field extraction is constant shifts. The load index is clamped to the payload end (the buffer carries
+//! (`dispatch_width!`), so field extraction is constant shifts. The load
+//! index is clamped to the payload end (the buffer carries
 //! [`crate::bits::PAD_BYTES`] of zero padding), so a payload that runs out
-//! reads zeros, is decoded to garbage of bounded size, and is rejected by
-//! the final position check.
+//! keeps reading its last word, is decoded to garbage of bounded size (the
+//! loops are bounded by `triangle_count`), and is rejected by the final
+//! position check.
 
 use crate::bits::PAD_BYTES;
 use crate::block::{BlockContext, BlockStats};
