@@ -56,9 +56,10 @@ pub fn edge_counts(mesh: &Mesh) -> EdgeCounts {
     c
 }
 
-/// The ideal triangle count (19) for area `area_m2` at `lmax_m`.
+/// The ideal triangle count (19) for area `area_m2` at `lmax_m`
+/// ([`uts_view::ideal_triangle_count`]).
 pub fn ideal_triangle_count(area_m2: f64, lmax_m: f64) -> f64 {
-    area_m2 / (3f64.sqrt() / 4.0 * lmax_m * lmax_m)
+    uts_view::ideal_triangle_count(area_m2, lmax_m)
 }
 
 /// Measures of one mesh against Lmax.

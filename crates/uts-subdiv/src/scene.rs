@@ -152,7 +152,7 @@ impl Scene {
 
 /// Condition (1): the longest edge invisible from `dmin_m` at `alpha_rad`.
 pub fn lmax_for(dmin_m: f64, alpha_rad: f64) -> f64 {
-    2.0 * dmin_m * (0.5 * alpha_rad).tan()
+    uts_view::lmax_m(dmin_m, alpha_rad)
 }
 
 /// Distance from point `p` to box `b`, metres.
