@@ -216,8 +216,9 @@ fn every_shared_model_satisfies_the_invariants() {
         let input = data.join(name);
         let m = uts_io::read_mesh(&input).unwrap();
         // The box's 12 triangles are each about 600 Lmax wide at diag/1000,
-        // where the refinement of the boundary layer stops at its round limit
-        // above Lmax (a known limitation, docs/subdivision.md): diag/100.
+        // which holds but takes about a minute (docs/subdivision.md); the
+        // suite uses diag/100 and `very_large_triangles_still_meet_lmax`
+        // covers large triangles.
         let lmax = if name.starts_with("box") {
             m.bounds().diagonal_m() / 100.0
         } else {
@@ -350,4 +351,30 @@ fn khronos_box_split_normals_do_not_crack() {
         // plain PN builds straight edges: closed in every case.
         assert!(topology(&m).closed, "{scheme}");
     }
+}
+
+/// Regression: triangles about 180 Lmax wide (the demo's creased cube) kept
+/// edges up to 1.049 Lmax while the terminating midpoint phase of the
+/// refinement could not start (its round limit equalled the total).
+#[test]
+fn very_large_triangles_still_meet_lmax() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("cube.ply");
+    uts_io::write_mesh(&input, &uts_mesh::procedural::cube_split_normals()).unwrap();
+    let out = dir.path().join("o.ply");
+    let o = uts(&[
+        "subdivide",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--lmax",
+        "0.010874197489641068",
+        "--json",
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let r = v["output"]["longest_edge_over_lmax"].as_f64().unwrap();
+    assert!(r <= 1.0, "longest edge {r} Lmax");
+    let m = uts_io::read_mesh(&out).unwrap();
+    assert!(topology(&m).closed);
 }

@@ -41,8 +41,10 @@ pub const MIN_SEPARATION: f64 = 0.6;
 pub const REFINE_SEPARATION: f64 = 0.7;
 /// Rounds of midpoint insertion for edges the curved map stretched.
 pub const MAX_FIXUP_ROUNDS: usize = 400;
-/// Rounds that insert circumcentres before plain edge midpoints take over.
-pub const CIRCUMCENTRE_ROUNDS: usize = 400;
+/// Rounds that insert circumcentres before plain edge midpoints take over
+/// (it must stay below [`MAX_FIXUP_ROUNDS`], or the terminating midpoint
+/// phase never runs).
+pub const CIRCUMCENTRE_ROUNDS: usize = 60;
 
 /// A triangle laid flat, in target-length units.
 #[derive(Clone, Copy, Debug)]

@@ -33,7 +33,12 @@ screen by (15) and Lmax follows by (1).";
 #[command(after_help = EXAMPLES)]
 pub struct Args {
     /// Output folder (created if missing).
-    #[arg(short = 'o', long = "output", value_name = "DIR", default_value = "out/demo")]
+    #[arg(
+        short = 'o',
+        long = "output",
+        value_name = "DIR",
+        default_value = "out/demo"
+    )]
     pub output: PathBuf,
     /// Print the summary as one JSON object.
     #[arg(long)]
@@ -87,7 +92,9 @@ fn args(v: &[&str]) -> Vec<String> {
 
 /// Picks a number from a JSON report by trying several key paths.
 fn num(v: &Value, paths: &[&str]) -> Option<f64> {
-    paths.iter().find_map(|p| v.pointer(p).and_then(Value::as_f64))
+    paths
+        .iter()
+        .find_map(|p| v.pointer(p).and_then(Value::as_f64))
 }
 
 fn fmt_num(x: Option<f64>) -> String {
@@ -112,14 +119,23 @@ fn pipeline(dir: &Path, name: &str, mesh: &Mesh, steps: &mut Vec<Step>) -> Resul
         a
     };
     let plan: Vec<(String, Vec<String>)> = vec![
-        (format!("{name}-1-info"), args(&["info", &s(&input), "--json"])),
+        (
+            format!("{name}-1-info"),
+            args(&["info", &s(&input), "--json"]),
+        ),
         (
             format!("{name}-2-budget"),
             with_view(args(&["budget", &s(&input), "--json"])),
         ),
         (
             format!("{name}-3-subdivide"),
-            with_view(args(&["subdivide", &s(&input), "-o", &s(&uts_ply), "--json"])),
+            with_view(args(&[
+                "subdivide",
+                &s(&input),
+                "-o",
+                &s(&uts_ply),
+                "--json",
+            ])),
         ),
         (
             format!("{name}-4-pack-compact"),
@@ -200,7 +216,12 @@ pub fn run(args: Args) -> CmdResult {
     let mut steps = Vec::new();
     let t = Instant::now();
     pipeline(dir, "icosphere", &procedural::icosphere(1), &mut steps)?;
-    pipeline(dir, "creased-cube", &procedural::cube_split_normals(), &mut steps)?;
+    pipeline(
+        dir,
+        "creased-cube",
+        &procedural::cube_split_normals(),
+        &mut steps,
+    )?;
     let failed: Vec<&Step> = steps.iter().filter(|s| !s.ok).collect();
     let total_s = t.elapsed().as_secs_f64();
     if args.json {
@@ -226,7 +247,10 @@ pub fn run(args: Args) -> CmdResult {
                 key_figures(st)
             );
         }
-        println!("total {total_s:.2} s; every step's JSON report is in {}", dir.display());
+        println!(
+            "total {total_s:.2} s; every step's JSON report is in {}",
+            dir.display()
+        );
     }
     for st in &failed {
         eprintln!("uts demo: step {} failed: {}", st.name, st.stderr);
@@ -234,7 +258,10 @@ pub fn run(args: Args) -> CmdResult {
     if failed.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
-        Err(CmdError::CheckFailed(format!("{} demo step(s) failed", failed.len())))
+        Err(CmdError::CheckFailed(format!(
+            "{} demo step(s) failed",
+            failed.len()
+        )))
     }
 }
 
@@ -258,8 +285,7 @@ fn key_figures(st: &Step) -> String {
         k if k.starts_with("subdivide") => format!(
             "{} triangles, longest edge / Lmax {}",
             fmt_num(num(r, &["/output_triangles"])),
-            fmt_num(
-num(r, &["/output/longest_edge_over_lmax"]))
+            fmt_num(num(r, &["/output/longest_edge_over_lmax"]))
         ),
         k if k.starts_with("pack") => format!(
             "{} bits/triangle, max error {} dl",

@@ -294,6 +294,20 @@ pub fn run(args: Args) -> CmdResult {
     } else {
         print_text(&o);
     }
+    check_condition_1(&result.report)
+}
+
+/// The output's contract is condition (1): every edge chord at most Lmax.
+/// Should the refinement ever stop short of it, the output is still written
+/// (for inspection) but the run fails with exit code 1 instead of passing a
+/// mesh that is not a UTS.
+fn check_condition_1(r: &uts_subdiv::SubdivReport) -> CmdResult {
+    if r.output.longest_edge_over_lmax > 1.0 {
+        return Err(CmdError::CheckFailed(format!(
+            "the longest output edge is {:.6} Lmax: condition (1) does not hold",
+            r.output.longest_edge_over_lmax
+        )));
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -377,6 +391,9 @@ fn run_scene(args: &Args, path: &Path) -> CmdResult {
             );
             print_text(&o.out);
         }
+    }
+    for r in &reports {
+        check_condition_1(r)?;
     }
     Ok(ExitCode::SUCCESS)
 }
