@@ -44,7 +44,7 @@ pub const MAX_FIXUP_ROUNDS: usize = 400;
 /// Rounds that insert circumcentres before plain edge midpoints take over
 /// (it must stay below [`MAX_FIXUP_ROUNDS`], or the terminating midpoint
 /// phase never runs).
-pub const CIRCUMCENTRE_ROUNDS: usize = 60;
+pub const CIRCUMCENTRE_ROUNDS: usize = 150;
 
 /// A triangle laid flat, in target-length units.
 #[derive(Clone, Copy, Debug)]
