@@ -237,10 +237,10 @@ pub fn run(args: Args) -> CmdResult {
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     } else {
         println!("uts demo: outputs in {}", dir.display());
-        println!("{:<26} {:>4} {:>8}  key figures", "step", "ok", "seconds");
+        println!("{:<28} {:>4} {:>8}  key figures", "step", "ok", "seconds");
         for st in &steps {
             println!(
-                "{:<26} {:>4} {:>8.3}  {}",
+                "{:<28} {:>4} {:>8.3}  {}",
                 st.name,
                 if st.ok { "yes" } else { "NO" },
                 st.seconds,
@@ -308,6 +308,11 @@ fn key_figures(st: &Step) -> String {
             fmt_num(num(r, &["/pixels_covered"])),
             fmt_num(num(r, &["/accuracy/hole_share"])),
             fmt_num(num(r, &["/accuracy/spill_share"]))
+        ),
+        k if k.starts_with("cost") => format!(
+            "K_op counted {}, modelled {} (against SaarCOR)",
+            fmt_num(num(r, &["/measurements/0/k_op_counted/all"])),
+            fmt_num(num(r, &["/measurements/0/k_op_model/all"]))
         ),
         _ => String::new(),
     }

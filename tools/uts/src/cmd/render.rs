@@ -211,7 +211,7 @@ struct Report {
 
 /// Where triangles come from.
 enum Source {
-    Packed(BlockReader<Box<dyn Read>>),
+    Packed(Box<BlockReader<Box<dyn Read>>>),
     Mesh(Lattice, Vec<LatticeTriangle>),
 }
 
@@ -240,7 +240,7 @@ fn open(input: &Path) -> Result<(Source, f64), CmdError> {
         let chained: Box<dyn Read> = Box::new(Cursor::new(head).chain(r));
         let reader =
             BlockReader::open(chained).map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
-        return Ok((Source::Packed(reader), t0.elapsed().as_secs_f64()));
+        return Ok((Source::Packed(Box::new(reader)), t0.elapsed().as_secs_f64()));
     }
     // Not a packed file: read it whole as a mesh.
     let mut bytes = head;
