@@ -5,31 +5,12 @@ mod support;
 
 use std::path::{Path, PathBuf};
 
-use support::{code, stderr, stdout, uts};
-
-/// Writes a UV-sphere-like closed mesh as OBJ (an icosphere built here so
-/// the test needs no other crate).
-fn write_icosphere_obj(path: &Path, level: u32) {
-    let m = uts_mesh::procedural::icosphere(level);
-    let mut s = String::new();
-    for p in &m.positions {
-        s += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for t in &m.triangles {
-        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
-    std::fs::write(path, s).unwrap();
-}
-
-fn json(out: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(&stdout(out))
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}\n{}", stdout(out), stderr(out)))
-}
+use support::{code, json, stderr, stdout, uts, write_obj};
 
 fn setup() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("sphere.obj");
-    write_icosphere_obj(&obj, 4);
+    write_obj(&obj, &uts_mesh::procedural::icosphere(4));
     (dir, obj)
 }
 

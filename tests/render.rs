@@ -8,7 +8,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
-use support::{code, stderr, stdout, uts, uts_bin};
+use support::{code, json, stderr, stdout, uts, uts_bin};
 
 /// A unit icosphere (5120 triangles) written as PLY and packed.
 fn sphere_files(dir: &Path) -> (PathBuf, PathBuf) {
@@ -26,11 +26,6 @@ fn sphere_files(dir: &Path) -> (PathBuf, PathBuf) {
     ]);
     assert_eq!(code(&o), 0, "pack failed: {}", stderr(&o));
     (ply, packed)
-}
-
-fn json(o: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(stdout(o).trim())
-        .unwrap_or_else(|e| panic!("not JSON ({e}): {}", stdout(o)))
 }
 
 /// Width, height and bit depth from a PNG's IHDR chunk.

@@ -4,29 +4,12 @@
 
 mod support;
 
-use std::path::Path;
-
-use support::{code, stderr, stdout, test_data, uts};
+use support::{code, json, stderr, stdout, test_data, uts, write_obj};
 use uts_mesh::{weld_by_position, Edges, Mesh};
-
-fn json(o: &std::process::Output) -> serde_json::Value {
-    serde_json::from_str(&stdout(o)).unwrap_or_else(|e| panic!("{e}: {}", stdout(o)))
-}
 
 fn topology(m: &Mesh) -> uts_mesh::TopologySummary {
     let w = weld_by_position(m).mesh;
     Edges::build(&w).summary(&w)
-}
-
-fn write_obj(path: &Path, m: &Mesh) {
-    let mut s = String::new();
-    for p in &m.positions {
-        s += &format!("v {} {} {}\n", p.x, p.y, p.z);
-    }
-    for t in &m.triangles {
-        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
-    }
-    std::fs::write(path, s).unwrap();
 }
 
 #[test]

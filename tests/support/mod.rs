@@ -43,3 +43,23 @@ pub fn stdout(o: &Output) -> String {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// Parses a command's stdout as one JSON object, panicking with both
+/// streams when it is not JSON.
+pub fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_str(&stdout(o))
+        .unwrap_or_else(|e| panic!("not JSON ({e}): {}\n{}", stdout(o), stderr(o)))
+}
+
+/// Writes a mesh as a minimal OBJ (positions and faces only), without going
+/// through the writers under test.
+pub fn write_obj(path: &std::path::Path, m: &uts_mesh::Mesh) {
+    let mut s = String::new();
+    for p in &m.positions {
+        s += &format!("v {} {} {}\n", p.x, p.y, p.z);
+    }
+    for t in &m.triangles {
+        s += &format!("f {} {} {}\n", t[0] + 1, t[1] + 1, t[2] + 1);
+    }
+    std::fs::write(path, s).unwrap();
+}
