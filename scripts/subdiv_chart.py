@@ -6,11 +6,14 @@ For each model the original is the truth; a coarse version (quadric
 decimation to --ratio of the triangles, scripts/decimate.py) is subdivided
 to Lmax = diag / --divisor with every uts scheme and with MeshLab's loop,
 butterfly and midpoint refinement (repeated until the longest edge is at
-most Lmax); the two-sided Hausdorff distance to the original (pymeshlab,
-distance cap lifted) is reported in units of Lmax.
+most Lmax). uts's coarse input carries the original surface's normals
+(--normals transferred, default; MeshLab's schemes use no normals) or
+none (--normals coarse: uts computes them from the coarse facets). The
+two-sided Hausdorff distance to the original (pymeshlab, distance cap lifted) is reported in units of Lmax.
 
     scripts/.venv/bin/python scripts/subdiv_chart.py [--uts PATH] [--data DIR]
-        [--models spot.obj fandisk.obj] [--divisor 300] [--png docs/subdiv_chart.png]
+        [--models spot.obj fandisk.obj] [--divisor 300] [--normals transferred|coarse]
+        [--png docs/subdiv_chart.png]
 """
 import argparse
 import json
@@ -49,15 +52,25 @@ def main():
     ap.add_argument("--models", nargs="+", default=["spot.obj", "fandisk.obj", "stanford-bunny.obj"])
     ap.add_argument("--ratio", type=float, default=0.05)
     ap.add_argument("--divisor", type=float, default=300.0)
+    ap.add_argument("--normals", choices=["transferred", "coarse"], default="transferred",
+                    help="normals of uts's coarse input: transferred from the original (default) or "
+                         "none, computed by uts from the coarse facets (the old chart); see decimate.py")
+    ap.add_argument("--crease-angle", type=float, default=60.0,
+                    help="degrees, for the normal transfer and uts --crease-angle (default 60)")
     ap.add_argument("--png", default="docs/subdiv_chart.png")
     ap.add_argument("--json", default="docs/subdiv_chart.json")
     a = ap.parse_args()
     rows = []
+    coarse_info = {}
     with tempfile.TemporaryDirectory() as tmp:
         for name in a.models:
             truth = os.path.join(a.data, name)
-            coarse = os.path.join(tmp, name + ".coarse.ply")
-            decimate(truth, coarse, a.ratio)
+            coarse = os.path.join(tmp, name + ".coarse.ply")  # welded, no normals: MeshLab's input
+            uts_in = os.path.join(tmp, name + f".coarse-{a.normals}.ply")  # uts's input
+            ntri, st = decimate(truth, uts_in, a.ratio, a.normals, crease_angle_deg=a.crease_angle,
+                                plain_dst=coarse)
+            coarse_info[name] = {"triangles": ntri, **st}
+            print(name, json.dumps(coarse_info[name]), flush=True)
             ms = ml.MeshSet()
             ms.load_new_mesh(truth)
             diag = ms.current_mesh().bounding_box().diagonal()
@@ -66,7 +79,8 @@ def main():
                 out = os.path.join(tmp, f"{name}.{s}.ply")
                 t = time.perf_counter()
                 p = subprocess.run(
-                    [a.uts, "subdivide", coarse, "-o", out, "--lmax", repr(lmax), "--scheme", s, "--json"],
+                    [a.uts, "subdivide", uts_in, "-o", out, "--lmax", repr(lmax), "--scheme", s,
+                     "--crease-angle", repr(a.crease_angle), "--json"],
                     capture_output=True, text=True, check=True)
                 wall = time.perf_counter() - t
                 j = json.loads(p.stdout)
@@ -86,7 +100,8 @@ def main():
                              "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax})
                 print(json.dumps(rows[-1]), flush=True)
     with open(a.json, "w") as f:
-        json.dump({"divisor": a.divisor, "ratio": a.ratio, "rows": rows}, f, indent=1)
+        json.dump({"divisor": a.divisor, "ratio": a.ratio, "normals": a.normals,
+                   "crease_angle_deg": a.crease_angle, "coarse": coarse_info, "rows": rows}, f, indent=1)
     models = sorted({r["model"] for r in rows})
     fig, axes = plt.subplots(len(models), 2, figsize=(11, 3.6 * len(models)), squeeze=False)
     for mi, m in enumerate(models):
@@ -100,7 +115,7 @@ def main():
             ax.set_yscale("log")
             ax.set_xlabel("output triangles" if key == "triangles" else "seconds (wall)")
             ax.set_ylabel("two-sided Hausdorff / Lmax")
-            ax.set_title(f"{m}: coarse {a.ratio:.0%} -> Lmax = diag/{a.divisor:g}")
+            ax.set_title(f"{m}: coarse {a.ratio:.0%} ({a.normals} normals) -> Lmax = diag/{a.divisor:g}", fontsize=9)
     fig.tight_layout()
     fig.savefig(a.png, dpi=110)
     print("wrote", a.png)

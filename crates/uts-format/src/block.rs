@@ -136,6 +136,22 @@ impl BlockContext {
         }
         Ok([v[0] as i32, v[1] as i32, v[2] as i32])
     }
+
+    /// Reads a strip's `strip_length` field (stored as length - 1) and checks
+    /// it against the `left` triangles the block still owes.
+    pub fn read_strip_length(&self, r: &mut BitReader, left: usize) -> Result<usize, PayloadError> {
+        let bit = r.position();
+        let len = r.get(self.widths.strip)? as usize + 1;
+        if len > left {
+            return Err(PayloadError {
+                bit,
+                field: "strip_length",
+                value: len.to_string(),
+                expected: format!("at most the {left} triangles left in the block"),
+            });
+        }
+        Ok(len)
+    }
 }
 
 /// The parsed 48-byte record header of a block.

@@ -240,19 +240,7 @@ pub(crate) fn decode(
         last: 0,
     };
     while out.len() < total {
-        let bit = r.position();
-        let len = r.get(ctx.widths.strip)? as usize + 1;
-        if len > total - out.len() {
-            return Err(PayloadError {
-                bit,
-                field: "strip_length",
-                value: len.to_string(),
-                expected: format!(
-                    "at most the {} triangles left in the block",
-                    total - out.len()
-                ),
-            });
-        }
+        let len = ctx.read_strip_length(r, total - out.len())?;
         stats.strips += 1;
         let mut base = [[0i32; 3]; 3];
         for v in &mut base {
