@@ -134,8 +134,11 @@ def transfer_normals(v, f, truth_path, crease_angle_deg):
             tri[t, k] = out[gi]
         split += len(out) > 1
     pos = np.array(pos)
+    off = np.linalg.norm(closest - v, axis=1) / h
     stats = {"coarse_vertices": int(len(v)), "written_vertices": int(len(pos)),
-             "split_vertices": split, "fallback_corners": fallbacks}
+             "split_vertices": split, "fallback_corners": fallbacks,
+             "vertex_offset_max_over_mean_edge": float(off.max()),
+             "vertex_offset_mean_over_mean_edge": float(off.mean())}
     return pos, np.array(nrm), tri, stats
 
 

@@ -9,7 +9,9 @@ butterfly and midpoint refinement (repeated until the longest edge is at
 most Lmax). uts's coarse input carries the original surface's normals
 (--normals transferred, default; MeshLab's schemes use no normals) or
 none (--normals coarse: uts computes them from the coarse facets). The
-two-sided Hausdorff distance to the original (pymeshlab, distance cap lifted) is reported in units of Lmax.
+two-sided Hausdorff distance to the original (pymeshlab, distance cap
+lifted) is reported in units of Lmax, with the mean distance over both
+sample sets beside it.
 
     scripts/.venv/bin/python scripts/subdiv_chart.py [--uts PATH] [--data DIR]
         [--models spot.obj fandisk.obj] [--divisor 300] [--normals transferred|coarse]
@@ -42,7 +44,8 @@ def hausdorff(a_path, b_path, diag):
     n = 200000
     d1 = ms.get_hausdorff_distance(sampledmesh=0, targetmesh=1, samplevert=True, sampleface=True, samplenum=n, maxdist=cap)
     d2 = ms.get_hausdorff_distance(sampledmesh=1, targetmesh=0, samplevert=True, sampleface=True, samplenum=n, maxdist=cap)
-    return max(d1["max"], d2["max"])
+    n1, n2 = d1["n_samples"] or 1, d2["n_samples"] or 1
+    return max(d1["max"], d2["max"]), (d1["mean"] * n1 + d2["mean"] * n2) / (n1 + n2)
 
 
 def main():
@@ -84,9 +87,9 @@ def main():
                     capture_output=True, text=True, check=True)
                 wall = time.perf_counter() - t
                 j = json.loads(p.stdout)
-                h = hausdorff(out, truth, diag)
+                h, hm = hausdorff(out, truth, diag)
                 rows.append({"model": name, "tool": "uts " + s, "triangles": j["output_triangles"],
-                             "seconds": wall, "hausdorff_over_lmax": h / lmax})
+                             "seconds": wall, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax})
                 print(json.dumps(rows[-1]), flush=True)
             for tool, filt, kw in [("meshlab midpoint", "meshing_surface_subdivision_midpoint", {}),
                                    ("meshlab loop", "meshing_surface_subdivision_loop", {}),
@@ -94,9 +97,9 @@ def main():
                 mls, dt, it = meshlab_refine(coarse, lmax, filt, **kw)
                 out = os.path.join(tmp, f"{name}.{tool.replace(' ', '_')}.ply")
                 mls.save_current_mesh(out, save_vertex_normal=False)
-                h = hausdorff(out, truth, diag)
+                h, hm = hausdorff(out, truth, diag)
                 rows.append({"model": name, "tool": tool, "triangles": mls.current_mesh().face_number(),
-                             "seconds": dt, "hausdorff_over_lmax": h / lmax,
+                             "seconds": dt, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax,
                              "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax})
                 print(json.dumps(rows[-1]), flush=True)
     with open(a.json, "w") as f:

@@ -31,6 +31,7 @@ pub mod normals;
 pub mod phong;
 pub mod pn;
 pub mod pn_aen;
+pub mod point_grid;
 pub mod report;
 pub mod scene;
 pub mod scheme;

@@ -26,7 +26,10 @@
 //! longest side and the other two, without interior points.
 
 use glam::{DVec2, DVec3};
+use spade::handles::{FixedFaceHandle, InnerTag};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use crate::point_grid::PointGrid;
 
 /// Gap between the boundary layer and the lattice, in lattice spacings.
 pub const INSET: f64 = 0.7;
@@ -458,17 +461,64 @@ fn delaunay(
             out.interior_p[i - b]
         }
     };
+    // Each round examines only the faces that can hold a long edge: those
+    // long in the previous round that still exist, and those around the
+    // points inserted since (every face an insertion creates has a new point
+    // as a corner, and an edge's length depends on its two corners only).
+    // `long` holds the previous round's long faces and `ss` the ring
+    // slivers the output drops (with their sorted corners: insertions only
+    // ever remove those); `seen` stamps the faces listed this round.
+    type Face = (FixedFaceHandle<InnerTag>, [u32; 3]);
+    let mut long: Vec<Face> = Vec::new();
+    let mut ss: Vec<Face> = Vec::new();
+    let mut seen: Vec<usize> = Vec::new();
+    let mut examine: Vec<Face> = Vec::new();
+    let mut new_from = cdt.num_vertices();
+    let sorted = |mut v: [u32; 3]| {
+        v.sort_unstable();
+        v
+    };
+    let alive = |cdt: &ConstrainedDelaunayTriangulation<Point2<f64>>, f: &Face| {
+        sorted(cdt.face(f.0).vertices().map(|h| h.fix().index() as u32)) == f.1
+    };
+    let mut placed = PointGrid::default();
     for round in 0..=MAX_FIXUP_ROUNDS {
-        out.triangles.clear();
-        for f in cdt.inner_faces() {
-            let v = f.vertices().map(|h| h.fix().index() as u32);
-            if v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v) {
-                continue;
+        examine.clear();
+        if round == 0 {
+            for f in cdt.inner_faces() {
+                let v = f.vertices().map(|h| h.fix().index() as u32);
+                if v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v) {
+                    ss.push((f.fix(), sorted(v)));
+                    continue;
+                }
+                examine.push((f.fix(), v));
             }
-            out.triangles.push(v);
+        } else {
+            for f in &long {
+                if alive(&cdt, f) {
+                    let v = cdt.face(f.0).vertices().map(|h| h.fix().index() as u32);
+                    examine.push((f.0, v));
+                }
+            }
+            seen.resize(cdt.num_all_faces(), usize::MAX);
+            for vi in new_from..cdt.num_vertices() {
+                let vh = cdt.vertex(spade::handles::FixedVertexHandle::from_index(vi));
+                for e in vh.out_edges() {
+                    if let Some(f) = e.face().as_inner() {
+                        let fi = f.fix().index();
+                        if seen[fi] != round {
+                            seen[fi] = round;
+                            let v = f.vertices().map(|h| h.fix().index() as u32);
+                            examine.push((f.fix(), v));
+                        }
+                    }
+                }
+            }
+            ss.retain(|f| alive(&cdt, f));
         }
+        new_from = cdt.num_vertices();
         let interior = cdt.num_vertices() - b;
-        if out.triangles.len() != b + 2 * interior - 2 {
+        if cdt.num_inner_faces() - ss.len() != b + 2 * interior - 2 {
             return false;
         }
         if round == MAX_FIXUP_ROUNDS {
@@ -479,9 +529,12 @@ fn delaunay(
         // far as possible from the face's corners), or the midpoint of that
         // edge when the circumcentre falls outside the triangle; faces with
         // the longest edges first, skipping candidates crowding this
-        // round's earlier insertions.
+        // round's earlier insertions. Candidates are sorted, so the order in
+        // which faces are examined does not matter (equal keys are equal
+        // candidates).
         let mut cands: Vec<(f64, DVec2)> = Vec::new();
-        for t in &out.triangles {
+        long.clear();
+        for &(fh, t) in &examine {
             let mut worst = (0.0f64, 0usize);
             for k in 0..3 {
                 let (i, j) = (t[k].min(t[(k + 1) % 3]), t[k].max(t[(k + 1) % 3]));
@@ -496,6 +549,7 @@ fn delaunay(
             if worst.0 <= target_m {
                 continue;
             }
+            long.push((fh, sorted(t)));
             let p2 = t.map(|i| {
                 let p = cdt
                     .vertex(spade::handles::FixedVertexHandle::from_index(i as usize))
@@ -537,9 +591,11 @@ fn delaunay(
         } else {
             REFINE_SEPARATION * h
         };
-        let mut placed: Vec<DVec2> = Vec::new();
+        // A grid hash answers the linear scan's "any placed point closer
+        // than sep" exactly, without its quadratic cost.
+        placed.reset(sep);
         for &(_, m) in &cands {
-            if sep > 0.0 && placed.iter().any(|p| p.distance(m) < sep) {
+            if sep > 0.0 && placed.any_closer(m) {
                 continue;
             }
             let before = cdt.num_vertices();
@@ -547,12 +603,22 @@ fn delaunay(
             if r.is_err() || cdt.num_vertices() == before {
                 continue;
             }
-            placed.push(m);
+            if sep > 0.0 {
+                placed.insert(m);
+            }
             let bc = flat.bary(m);
             out.interior.push(bc);
             out.interior_p.push(eval(bc));
             out.fixups += 1;
         }
+    }
+    out.triangles.clear();
+    for f in cdt.inner_faces() {
+        let v = f.vertices().map(|h| h.fix().index() as u32);
+        if v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v) {
+            continue;
+        }
+        out.triangles.push(v);
     }
     true
 }
