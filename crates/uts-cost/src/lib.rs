@@ -3,7 +3,7 @@
 //!
 //! - [`table3`]: Table 3, operations per block; Sierpinski vertex and
 //!   triangle counts.
-//! - [`proposed`]: formula (21a); [`saarcor`]: formula (21b); [`kop`]:
+//! - [`proposed`](mod@proposed): formula (21a); [`saarcor`](mod@saarcor): formula (21b); [`kop`]:
 //!   formula (22), `K_op`, per operation class; [`scenes`]: Fig. 2's ideal
 //!   case, "cruiser" and "office".
 //! - [`datapath`]: what the special processor computes per triangle (the

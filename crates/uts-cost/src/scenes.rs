@@ -8,7 +8,7 @@
 //! | "office" (Fig. 2c) | 4.0e8 | 786 432 | 10 | 7 |
 //!
 //! `R = 786 432` is a 1024 x 768 screen. "office" and "cruiser" are the
-//! SaarCOR test scenes of the article's ref. [14]; `T` is the triangle count
+//! SaarCOR test scenes of the article's ref. \[14\]; `T` is the triangle count
 //! the article assumes for their ultimate (sub-pixel) versions, and the
 //! SaarCOR `T_R` are triangles tested per ray in SaarCOR's own statistics.
 

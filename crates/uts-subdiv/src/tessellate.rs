@@ -230,7 +230,7 @@ pub fn interior_points(flat: &Flat, counts: [u32; 3], h: f64, mut f: impl FnMut(
     });
 }
 
-/// Number of interior lattice points (see [`lattice`]).
+/// Number of interior lattice points (see `lattice_inset`).
 pub fn lattice_count(flat: &Flat, counts: [u32; 3], h: f64) -> usize {
     let mut n = 0;
     interior_points(flat, counts, h, |_| n += 1);
