@@ -43,25 +43,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import uts_common as uc  # noqa: E402
 
 
-def parse_vec(text: str) -> np.ndarray:
-    vals = [float(x) for x in text.split(",")]
-    if len(vals) != 3 or not all(np.isfinite(vals)):
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}")
-    return np.asarray(vals, dtype=np.float64)
+parse_vec = uc.parse_vec
 
 
 def rays(eye, look_at, up, fov_deg: float, w: int, h: int) -> np.ndarray:
-    """Unit directions through the sample centres (camera.rs)."""
-    fwd = look_at - eye
-    fwd /= np.linalg.norm(fwd)
-    right = np.cross(fwd, up)
-    right /= np.linalg.norm(right)
-    down = np.cross(fwd, right)
-    focal = (h / 2) / np.tan(np.radians(fov_deg) / 2)
-    x = np.arange(w) + 0.5 - w / 2
-    y = np.arange(h) + 0.5 - h / 2
-    d = fwd[None, None] * focal + right[None, None] * x[None, :, None] + down[None, None] * y[:, None, None]
-    return (d / np.linalg.norm(d, axis=2, keepdims=True)).reshape(-1, 3).astype(np.float32)
+    """Unit directions through the sample centres (camera.rs), flattened, float32."""
+    return uc.camera_rays(eye, look_at, up, fov_deg, w, h).reshape(-1, 3).astype(np.float32)
 
 
 def embree(tris: np.ndarray, eye: np.ndarray, dirs: np.ndarray) -> dict:

@@ -60,25 +60,8 @@ import uts_common as uc  # noqa: E402
 SCRIPT = "crosscheck_render"
 
 
-def parse_vec(text: str) -> np.ndarray:
-    vals = [float(x) for x in text.split(",")]
-    if len(vals) != 3 or not all(np.isfinite(vals)):
-        raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}")
-    return np.asarray(vals, dtype=np.float64)
-
-
-def camera_rays(eye, look_at, up, fov_deg: float, width: int, height: int) -> np.ndarray:
-    """Unit ray directions (H, W, 3) through pixel centres (camera.rs)."""
-    forward = look_at - eye
-    forward /= np.linalg.norm(forward)
-    right = np.cross(forward, up)
-    right /= np.linalg.norm(right)
-    down = np.cross(forward, right)
-    focal = (height / 2) / np.tan(np.radians(fov_deg) / 2)
-    x = np.arange(width) + 0.5 - width / 2
-    y = np.arange(height) + 0.5 - height / 2
-    d = forward[None, None, :] * focal + right[None, None, :] * x[None, :, None] + down[None, None, :] * y[:, None, None]
-    return d / np.linalg.norm(d, axis=2, keepdims=True)
+parse_vec = uc.parse_vec
+camera_rays = uc.camera_rays
 
 
 def embree_depth(v: np.ndarray, f: np.ndarray, eye, dirs: np.ndarray) -> tuple[np.ndarray, dict]:

@@ -18,6 +18,7 @@ What lives here:
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import struct
@@ -573,3 +574,26 @@ def fail_input(script: str, message: str, as_json: bool) -> int:
     else:
         print(f"{script}: error: {message}", file=sys.stderr)
     return EXIT_INPUT
+
+
+# --- camera conventions of crates/uts-render/src/camera.rs, shared by the render scripts
+
+def parse_vec(text: str) -> np.ndarray:
+    vals = [float(x) for x in text.split(",")]
+    if len(vals) != 3 or not all(np.isfinite(vals)):
+        raise argparse.ArgumentTypeError(f"expected X,Y,Z, got {text!r}")
+    return np.asarray(vals, dtype=np.float64)
+
+
+def camera_rays(eye, look_at, up, fov_deg: float, width: int, height: int) -> np.ndarray:
+    """Unit ray directions (H, W, 3) through pixel centres (camera.rs)."""
+    forward = look_at - eye
+    forward /= np.linalg.norm(forward)
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    down = np.cross(forward, right)
+    focal = (height / 2) / np.tan(np.radians(fov_deg) / 2)
+    x = np.arange(width) + 0.5 - width / 2
+    y = np.arange(height) + 0.5 - height / 2
+    d = forward[None, None, :] * focal + right[None, None, :] * x[None, :, None] + down[None, None, :] * y[:, None, None]
+    return d / np.linalg.norm(d, axis=2, keepdims=True)

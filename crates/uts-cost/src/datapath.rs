@@ -64,17 +64,8 @@ pub struct Datapath {
 
 #[inline(always)]
 fn mid(a: &VertexFx, b: &VertexFx) -> VertexFx {
-    // Formula (14): the child vertex's values are the parents' averages.
-    VertexFx {
-        z: (a.z + b.z) >> 1,
-        y: (a.y + b.y) >> 1,
-        e: (a.e + b.e) >> 1,
-        r: [
-            (a.r[0] + b.r[0]) >> 1,
-            (a.r[1] + b.r[1]) >> 1,
-            (a.r[2] + b.r[2]) >> 1,
-        ],
-    }
+    // Formula (14), the renderer's own child-vertex rule.
+    a.midpoint(b)
 }
 
 impl Datapath {

@@ -39,20 +39,7 @@ impl Vp {
 /// The midpoint of `ViVj` by (14): averages and shifts, then its pointers.
 #[inline(always)]
 fn mid(view: &LatticeView, a: &Vp, b: &Vp) -> Vp {
-    let (a, b) = (&a.v, &b.v);
-    Vp::new(
-        view,
-        VertexFx {
-            z: (a.z + b.z) >> 1,
-            y: (a.y + b.y) >> 1,
-            e: (a.e + b.e) >> 1,
-            r: [
-                (a.r[0] + b.r[0]) >> 1,
-                (a.r[1] + b.r[1]) >> 1,
-                (a.r[2] + b.r[2]) >> 1,
-            ],
-        },
-    )
+    Vp::new(view, a.v.midpoint(&b.v))
 }
 
 /// Stages 2-4 for one triangle (or child) given its vertices with their

@@ -115,6 +115,24 @@ pub struct VertexFx {
     pub r: [i64; 3],
 }
 
+impl VertexFx {
+    /// The child vertex at the midpoint of `self` and `other` by formula
+    /// (14): every value is the parents' average, an add and a shift.
+    #[inline(always)]
+    pub fn midpoint(&self, other: &VertexFx) -> VertexFx {
+        VertexFx {
+            z: (self.z + other.z) >> 1,
+            y: (self.y + other.y) >> 1,
+            e: (self.e + other.e) >> 1,
+            r: [
+                (self.r[0] + other.r[0]) >> 1,
+                (self.r[1] + other.r[1]) >> 1,
+                (self.r[2] + other.r[2]) >> 1,
+            ],
+        }
+    }
+}
+
 /// The frame transformed into lattice coordinates.
 #[derive(Clone, Debug)]
 pub struct LatticeView {
