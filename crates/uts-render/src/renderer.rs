@@ -76,6 +76,9 @@ pub struct StreamRenderer {
     lattice: Lattice,
     fb: FrameBuffer,
     batch: Vec<LatticeTriangle>,
+    /// Pieces of `batch` (start, end, the block's box if known), at most
+    /// [`CHUNK`] triangles each: the parallel work items.
+    pieces: Vec<(usize, usize, Option<LatticeBox>)>,
     kept: Vec<LatticeTriangle>,
     stats: RenderStats,
 }
@@ -117,6 +120,7 @@ impl StreamRenderer {
             view,
             lattice: *lattice,
             batch: Vec::new(),
+            pieces: Vec::new(),
             kept: Vec::new(),
             stats,
         })
@@ -149,38 +153,51 @@ impl StreamRenderer {
             self.kept.extend_from_slice(tris);
             return;
         }
+        let bbox = bounds.map(|b| b.bbox);
         let mut rest = tris;
         while !rest.is_empty() {
             let room = BATCH_TRIANGLES - self.batch.len();
             let take = room.min(rest.len());
-            if self.batch.is_empty() && take == BATCH_TRIANGLES {
-                self.draw(&rest[..take]);
-            } else {
-                self.batch.extend_from_slice(&rest[..take]);
-                if self.batch.len() == BATCH_TRIANGLES {
-                    let b = std::mem::take(&mut self.batch);
-                    self.draw(&b);
-                    self.batch = b;
-                    self.batch.clear();
-                }
+            let start = self.batch.len();
+            self.batch.extend_from_slice(&rest[..take]);
+            let mut i = start;
+            while i < start + take {
+                let j = (i + CHUNK).min(start + take);
+                self.pieces.push((i, j, bbox));
+                i = j;
+            }
+            if self.batch.len() == BATCH_TRIANGLES {
+                self.draw();
             }
             rest = &rest[take..];
         }
     }
 
-    fn draw(&mut self, tris: &[LatticeTriangle]) {
+    fn draw(&mut self) {
         let t0 = Instant::now();
         let (view, fb, opts) = (&self.view, &self.fb, self.opts);
-        let c = tris
-            .par_chunks(CHUNK)
-            .map(|chunk| {
+        let tris = &self.batch;
+        let c = self
+            .pieces
+            .par_iter()
+            .map(|&(i, j, bbox)| {
                 let mut c = Counters::default();
-                match opts.method {
-                    Method::Paper => {
+                let chunk = &tris[i..j];
+                match (opts.method, bbox) {
+                    (Method::Paper, Some(b)) => paper::draw_block(
+                        view,
+                        fb,
+                        chunk,
+                        &b,
+                        opts.culling,
+                        opts.subdivision,
+                        &mut c,
+                    ),
+                    (Method::Paper, None) => {
                         paper::draw_all(view, fb, chunk, opts.culling, opts.subdivision, &mut c)
                     }
-                    Method::Exact => exact::draw_all(view, fb, chunk, opts.culling, &mut c),
-                    Method::Reference => unreachable!("the reference keeps its triangles"),
+                    (Method::Exact, _) => exact::draw_all(view, fb, chunk, opts.culling, &mut c),
+                    (Method::Reference, _) => unreachable!("the reference keeps its triangles"),
                 }
                 c.triangles = chunk.len() as u64;
                 c
@@ -190,6 +207,8 @@ impl StreamRenderer {
                 a
             });
         self.stats.counters.add(&c);
+        self.batch.clear();
+        self.pieces.clear();
         self.stats.draw_s += t0.elapsed().as_secs_f64();
     }
 
@@ -234,9 +253,8 @@ impl StreamRenderer {
             self.stats.draw_s = t0.elapsed().as_secs_f64();
             w
         } else {
-            let b = std::mem::take(&mut self.batch);
-            if !b.is_empty() {
-                self.draw(&b);
+            if !self.batch.is_empty() {
+                self.draw();
             }
             self.fb.words()
         };

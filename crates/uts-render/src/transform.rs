@@ -252,6 +252,48 @@ impl LatticeView {
         }
     }
 
+    /// Stage 1 without `q - h`: `[z', y', e']` of a lattice point (9 mul,
+    /// 12 add), the same integers as [`LatticeView::vertex`].
+    #[inline(always)]
+    pub fn project(&self, q: &LatticePoint) -> [i64; 3] {
+        let d0 = q[0] as i64 - self.h_i[0];
+        let d1 = q[1] as i64 - self.h_i[1];
+        let d2 = q[2] as i64 - self.h_i[2];
+        [
+            self.a_z[0] * d0 + self.a_z[1] * d1 + self.a_z[2] * d2 + self.b_z,
+            self.a_y[0] * d0 + self.a_y[1] * d1 + self.a_y[2] * d2 + self.b_y,
+            self.a_e[0] * d0 + self.a_e[1] * d1 + self.a_e[2] * d2 + self.b_e,
+        ]
+    }
+
+    /// [`LatticeView::pointers`] from `z'`, `y'`, `e'` (`e' > 0`) with one
+    /// division: the reciprocal of `2 e'` is shared by both axes
+    /// ([`ceil_div_recip`]); the same integers.
+    #[inline(always)]
+    pub fn pointers_zye(&self, z: i64, y: i64, e: i64) -> (i64, i64) {
+        let e2 = 2 * e;
+        let inv = 1.0 / e2 as f64;
+        (
+            ceil_div_recip(2 * z + (self.width - 1) * e, e2, inv),
+            ceil_div_recip(2 * y + (self.height - 1) * e, e2, inv),
+        )
+    }
+
+    /// The largest `|q_a - h_a|` (lattice steps, any axis, the eye rounded
+    /// to the lattice) over the points of a box, plus one for the eye's
+    /// fractional part.
+    pub fn max_offset_lsb(&self, b: &LatticeBox) -> i64 {
+        (0..3)
+            .map(|a| {
+                (b.min[a] as i64 - self.h_i[a])
+                    .abs()
+                    .max((b.max[a] as i64 - self.h_i[a]).abs())
+            })
+            .max()
+            .unwrap_or(0)
+            + 1
+    }
+
     /// Position pointers (5), (6) of a vertex in front of the near plane:
     /// `N = ceil(u - 1/2)` with `u = z'/e' + W/2` the position in samples from
     /// the left edge, computed as `ceil((2 z' + (W - 1) e') / (2 e'))`.
@@ -302,6 +344,26 @@ pub fn ceil_div(a: i64, b: i64) -> i64 {
         }
     }
     q
+}
+
+/// `ceil(a / b)` for `b > 0` and `|a| < 2^61` given `inv = 1.0 / b as f64`,
+/// exactly (the same integer as [`ceil_div_int`], property-tested), without
+/// a division or a branch: while `|a * inv| <= 2^40` (three roundings of
+/// relative size `2^-53` leave it within `2^-11` of `a / b`) its nearest
+/// integer `q` (by the `1.5 * 2^52` addition) is within 1 of `a / b`, so the
+/// remainder `r = a - q b` lies in `(-2b, 2b)` and `ceil(a / b) = q +
+/// ceil(r / b)` with `ceil(r / b) = [r > 0] + [r > b] - [r <= -b]`: one
+/// multiply and three compares. Larger estimates take the integer division.
+#[inline(always)]
+pub fn ceil_div_recip(a: i64, b: i64, inv: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    let x = a as f64 * inv;
+    if x.abs() > (1u64 << 40) as f64 {
+        return ceil_div_int(a, b);
+    }
+    let q = ((x + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    let r = a - q * b;
+    q + (r > 0) as i64 + (r > b) as i64 - (r <= -b) as i64
 }
 
 /// Squared distance `|q - h|^2` of formula (10) from a vertex's `r`, in the
@@ -356,6 +418,9 @@ mod tests {
             proptest::prop_assert_eq!(ceil_div(near, bb), ceil_div_int(near, bb));
             proptest::prop_assert_eq!(ceil_div(near + 1, bb), ceil_div_int(near + 1, bb));
             proptest::prop_assert_eq!(ceil_div(near - 1, bb), ceil_div_int(near - 1, bb));
+            for (x, y) in [(a, b), (a, small), (near, bb), (near + 1, bb), (near - 1, bb)] {
+                proptest::prop_assert_eq!(ceil_div_recip(x, y, 1.0 / y as f64), ceil_div_int(x, y));
+            }
         }
     }
 
