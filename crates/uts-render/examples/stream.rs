@@ -98,6 +98,22 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             paper::draw_block(&view, &fb, t, bb, opts.culling, opts.subdivision, &mut c);
         }
         println!("{c:?}");
+        for times in [1, 2, 1, 2] {
+            let fb = FrameBuffer::new(grid.width, grid.height);
+            let mut c = Counters::default();
+            let t0 = Instant::now();
+            let cpu0 = cpu_s();
+            for (t, bb) in &kept {
+                for _ in 0..times {
+                    paper::draw_block(&view, &fb, t, bb, opts.culling, opts.subdivision, &mut c);
+                }
+            }
+            println!(
+                "each block x{times}: {:.1} ms, CPU {:.1} ms",
+                1e3 * t0.elapsed().as_secs_f64(),
+                1e3 * (cpu_s() - cpu0)
+            );
+        }
         let (mut bc, mut ca, mut other, mut shared_other) = (0, 0, 0, 0);
         for (t, _) in &kept {
             for w in t.windows(2) {

@@ -47,6 +47,8 @@ pub mod shade;
 pub mod sierpinski;
 pub mod transform;
 pub mod triangle;
+pub mod triangle_pass;
+pub mod vertex_pass;
 
 pub use camera::{Camera, CameraError, RayGrid};
 pub use compare::{compare, Accuracy};

@@ -26,12 +26,14 @@
 use uts_format::{LatticePoint, LatticeTriangle};
 
 use crate::counters::Counters;
-use crate::framebuffer::{depth_key, pack, FrameBuffer};
+use crate::framebuffer::{depth_key, pack, FrameBuffer, DEPTH_FRAC_BITS};
 use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::sierpinski::{self, Vp};
 use crate::transform::{t2, LatticeBox, LatticeView};
 use crate::triangle::{plane_normal, prepare};
+use crate::triangle_pass;
+use crate::vertex_pass::{self, VertexIn, VertexOut};
 
 /// Draws one triangle with stages 1-4 (and subdivision where it is too large).
 #[inline]
@@ -50,57 +52,6 @@ pub fn draw(
             Vp::new(view, p.v[2]),
         ];
         sierpinski::stages_2_to_4(view, fb, &v, p.code, 0, subdivision.max_depth, c);
-    }
-}
-
-/// What the fast path keeps of a vertex while a strip goes on: `e'` and
-/// the position pointers, clamped to `±2^30` (16 bytes). A vertex outside
-/// the scene box has `e = i64::MIN` (a real `e'` is below `2^55` in size)
-/// and nothing else computed; pointers of a vertex at or behind the near
-/// plane are meaningless (such a triangle is dropped before they are used).
-///
-/// Clamping changes no outcome: a clamped vertex lies more than `2^29`
-/// cells beyond the grid, so its triangle either spans two or more cells
-/// (and takes the Sierpinski path, which recomputes exact pointers) or lies
-/// wholly beyond that edge, offscreen both ways.
-#[derive(Clone, Copy, Debug)]
-struct Cached {
-    e: i64,
-    nz: i32,
-    ny: i32,
-}
-
-const OUTSIDE: Cached = Cached {
-    e: i64::MIN,
-    nz: 0,
-    ny: 0,
-};
-
-/// `q` inside the box, with three unsigned range compares.
-#[inline(always)]
-fn inside(b: &LatticeBox, q: &LatticePoint) -> bool {
-    let r =
-        |a: usize| (q[a].wrapping_sub(b.min[a]) as u32) <= (b.max[a].wrapping_sub(b.min[a]) as u32);
-    r(0) & r(1) & r(2)
-}
-
-/// Stage 1 and the pointers of one vertex: 9 multiplies, one division.
-#[inline(always)]
-fn stage1<const INSIDE: bool>(view: &LatticeView, q: &LatticePoint) -> Cached {
-    if !INSIDE && !inside(&view.scene, q) {
-        return OUTSIDE;
-    }
-    let [z, y, e] = view.project(q);
-    let (nz, ny) = if e > view.e_near {
-        view.pointers_zye(z, y, e)
-    } else {
-        (0, 0)
-    };
-    const C: i64 = 1 << 30;
-    Cached {
-        e,
-        nz: nz.clamp(-C, C) as i32,
-        ny: ny.clamp(-C, C) as i32,
     }
 }
 
@@ -134,11 +85,12 @@ pub fn draw_all(
 
 /// [`draw_all`] for a block whose vertices all lie in `bbox` (a decoded
 /// block's exact box): when the box lies in the scene box the per-vertex
-/// range checks are skipped, and when its extent is below `2^10` lattice
-/// steps and its distance from the eye below `2^30` steps, the plane normal
-/// and the back-face test run in `i64` without overflow checks (`|n_i| <
-/// 2^21`, `|q - h| < 2^38` in the depth fixed point: each product is below
-/// `2^59`). Same writes and counters as [`draw`] either way.
+/// range checks are skipped, and when its extent and its distance from the
+/// eye are small enough that the plane normal fits `i32` and the back-face
+/// dot product `i64` (checked per block from the box: `|n_i| <= 2 ext^2 <
+/// 2^31`, `3 |n| |q - h| 2^8 < 2^62`), every triangle's checks run at once
+/// in SIMD ([`crate::triangle_pass`]). Same writes and counters as [`draw`]
+/// either way.
 pub fn draw_block(
     view: &LatticeView,
     fb: &FrameBuffer,
@@ -153,7 +105,11 @@ pub fn draw_block(
         .map(|a| bbox.max[a] as i64 - bbox.min[a] as i64)
         .max()
         .unwrap_or(0);
-    let small = ext < 1 << 10 && view.max_offset_lsb(bbox) < 1 << 30;
+    // |n_i| <= 2 ext^2 (a cross product of edges within the box) must fit
+    // `i32`, and |n . r| <= 3 |n| |r| with |r| < (offset + 1) 2^8 `i64`.
+    let n_bound = 2.0 * (ext as f64).powi(2);
+    let r_bound = (view.max_offset_lsb(bbox) + 1) as f64 * (1u64 << DEPTH_FRAC_BITS) as f64;
+    let small = n_bound < (1u64 << 31) as f64 && 3.0 * n_bound * r_bound < (1u64 << 62) as f64;
     match (inside, small) {
         (true, true) => kernel::<true, true>(view, fb, tris, culling, subdivision, c),
         (true, false) => kernel::<true, false>(view, fb, tris, culling, subdivision, c),
@@ -168,19 +124,46 @@ fn same(p: &LatticePoint, q: &LatticePoint) -> bool {
     w(p) == w(q)
 }
 
+/// Triangles per pass of the fast path (their vertices fit one
+/// [`vertex_pass`] run).
+const PASS_TRIANGLES: usize = vertex_pass::MAX_VERTICES / 3;
+
+/// The fast path's per-thread buffers (about 30 KB, in L1), kept between
+/// calls so that a block costs no allocation or clearing.
+struct Scratch {
+    vin: VertexIn,
+    vout: VertexOut,
+    idx: [[u16; 3]; PASS_TRIANGLES],
+    outcome: [u8; PASS_TRIANGLES],
+    list: [u16; PASS_TRIANGLES],
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Box<Scratch>> = std::cell::RefCell::new(Box::new(Scratch {
+        vin: VertexIn::default(),
+        vout: VertexOut::default(),
+        idx: [[0; 3]; PASS_TRIANGLES],
+        outcome: [0; PASS_TRIANGLES],
+        list: [0; PASS_TRIANGLES],
+    }));
+}
+
 /// The fast path of stages 1-4 (see [`draw_block`]). `INSIDE`: every
 /// vertex is known to lie in the scene box; `SMALL`: the normal and the
 /// back-face dot product fit `i64`.
 ///
-/// Each vertex's stage 1 and pointers are computed once per strip rather
-/// than once per corner: in strip order (the decoder's) a triangle shares
-/// two corners with its predecessor (`[c, b, v]` or `[a, c, v]`, strip.rs of
-/// uts-format), recognised by comparing lattice points, so a strip costs one
-/// new vertex per triangle (9 multiplies, one division). The pointers come
-/// from one shared reciprocal per vertex
-/// ([`crate::transform::ceil_div_recip`]). The normal's payload code is
-/// encoded only for triangles that write or split. Triangles whose pointers
-/// span two or more cells take the Sierpinski path ([`draw`]'s).
+/// Per pass of up to [`PASS_TRIANGLES`] triangles:
+/// 1. the vertex list: in strip order (the decoder's) a triangle shares two
+///    corners with its predecessor (`[c, b, v]` or `[a, c, v]`, strip.rs of
+///    uts-format), recognised by comparing lattice points without a
+///    branch, so a strip adds one vertex per triangle;
+/// 2. stage 1 and the pointers of every listed vertex at once
+///    ([`vertex_pass`], SIMD);
+/// 3. per triangle, the checks in [`draw`]'s order from the listed values:
+///    range, degenerate and back face (the normal in `i64` when `SMALL`),
+///    near plane, then test (7) and the write; the normal's payload code is
+///    encoded only for triangles that write or split. Triangles whose
+///    pointers span two or more cells take the Sierpinski path.
 #[inline(always)]
 fn kernel<const INSIDE: bool, const SMALL: bool>(
     view: &LatticeView,
@@ -190,125 +173,246 @@ fn kernel<const INSIDE: bool, const SMALL: bool>(
     subdivision: Subdivision,
     c: &mut Counters,
 ) {
+    SCRATCH.with(|s| match s.try_borrow_mut() {
+        Ok(mut s) => kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c),
+        // Re-entered on this thread (cannot happen today): fresh buffers.
+        Err(_) => {
+            let mut s = Box::new(Scratch {
+                vin: VertexIn::default(),
+                vout: VertexOut::default(),
+                idx: [[0; 3]; PASS_TRIANGLES],
+                outcome: [0; PASS_TRIANGLES],
+                list: [0; PASS_TRIANGLES],
+            });
+            kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c)
+        }
+    })
+}
+
+#[inline(always)]
+fn kernel_in<const INSIDE: bool, const SMALL: bool>(
+    s: &mut Scratch,
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    tris: &[LatticeTriangle],
+    culling: FaceCulling,
+    subdivision: Subdivision,
+    c: &mut Counters,
+) {
     let cull_back = culling == FaceCulling::Back;
-    let Some(first) = tris.first() else {
-        return;
-    };
-    let st = |q: &LatticePoint| stage1::<INSIDE>(view, q);
-    // `p[i]` is always stage 1 of `prev[i]`; the first triangle matches
-    // neither pattern against this start unless it is degenerate, and then
-    // the values are the same.
-    let mut prev: &LatticeTriangle = &[first[1], first[0], first[0]];
-    let (mut p0, mut p1, mut p2) = (st(&first[1]), st(&first[0]), st(&first[0]));
     let (w, h) = (view.width as i32, view.height as i32);
-    for t in tris {
-        // The two strip continuations, selected without a branch (they
-        // alternate unpredictably along a strip).
-        let bc = same(&t[0], &prev[2]) & same(&t[1], &prev[1]);
-        let ca = same(&t[0], &prev[0]) & same(&t[1], &prev[2]);
-        let (a, b) = if bc | ca {
-            (if bc { p2 } else { p0 }, if bc { p1 } else { p2 })
-        } else {
-            (st(&t[0]), st(&t[1]))
-        };
-        let cc = st(&t[2]);
-        (p0, p1, p2) = (a, b, cc);
-        prev = t;
-        if !INSIDE && ((a.e == i64::MIN) | (b.e == i64::MIN) | (cc.e == i64::MIN)) {
-            c.out_of_range += 1;
-            continue;
-        }
-        let n = if SMALL {
-            let u = [
-                t[1][0] as i64 - t[0][0] as i64,
-                t[1][1] as i64 - t[0][1] as i64,
-                t[1][2] as i64 - t[0][2] as i64,
-            ];
-            let v = [
-                t[2][0] as i64 - t[0][0] as i64,
-                t[2][1] as i64 - t[0][1] as i64,
-                t[2][2] as i64 - t[0][2] as i64,
-            ];
-            [
-                u[1] * v[2] - u[2] * v[1],
-                u[2] * v[0] - u[0] * v[2],
-                u[0] * v[1] - u[1] * v[0],
-            ]
-        } else {
-            plane_normal(t)
-        };
-        if (n[0] | n[1] | n[2]) == 0 {
-            c.degenerate += 1;
-            continue;
-        }
-        if cull_back {
-            let r = view.relative(&t[0]);
-            let away = if SMALL {
-                n[0] * r[0] + n[1] * r[1] + n[2] * r[2] >= 0
-            } else {
-                faces_away(&n, &r)
+    let Scratch {
+        vin,
+        vout,
+        idx,
+        outcome,
+        list,
+    } = s;
+    for pass in tris.chunks(PASS_TRIANGLES) {
+        // 1. The vertex list.
+        let mut nv = 0usize;
+        let mut pi = [0u16; 3];
+        let mut prev: &LatticeTriangle = &pass[0];
+        for (k, t) in pass.iter().enumerate() {
+            let first = k == 0;
+            let bc = !first & same(&t[0], &prev[2]) & same(&t[1], &prev[1]);
+            let ca = !first & same(&t[0], &prev[0]) & same(&t[1], &prev[2]);
+            let reuse = bc | ca;
+            let put = |vin: &mut VertexIn, i: usize, q: &LatticePoint| {
+                vin.x[i] = q[0];
+                vin.y[i] = q[1];
+                vin.z[i] = q[2];
             };
-            if away {
-                c.back_culled += 1;
+            let base = nv;
+            put(vin, base, &t[0]);
+            put(vin, base + 1, &t[1]);
+            nv += if reuse { 0 } else { 2 };
+            put(vin, nv, &t[2]);
+            let ia = if reuse {
+                if bc {
+                    pi[2]
+                } else {
+                    pi[0]
+                }
+            } else {
+                base as u16
+            };
+            let ib = if reuse {
+                if bc {
+                    pi[1]
+                } else {
+                    pi[2]
+                }
+            } else {
+                base as u16 + 1
+            };
+            pi = [ia, ib, nv as u16];
+            idx[k] = pi;
+            nv += 1;
+            prev = t;
+        }
+        // 2. Stage 1 and the pointers of the listed vertices.
+        vertex_pass::run::<INSIDE>(view, vin, nv, vout);
+        if INSIDE && SMALL {
+            // 3. Every triangle's outcome at once, then the hits and splits.
+            let len = pass.len();
+            triangle_pass::run(
+                view,
+                pass,
+                &idx[..len],
+                vout,
+                cull_back,
+                &mut outcome[..len],
+            );
+            let o = &outcome[..len];
+            let count = |x: u8| o.iter().filter(|&&y| y == x).count() as u64;
+            c.degenerate += count(triangle_pass::DEGENERATE);
+            c.back_culled += count(triangle_pass::BACK);
+            c.near_culled += count(triangle_pass::NEAR);
+            c.offscreen += count(triangle_pass::OFFSCREEN);
+            c.missed += count(triangle_pass::MISSED);
+            let mut m = 0usize;
+            for (k, &x) in o.iter().enumerate() {
+                list[m] = k as u16;
+                m += ((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as usize;
+            }
+            for &k in &list[..m] {
+                let k = k as usize;
+                let t = &pass[k];
+                let n = plane_normal(t);
+                let code = normal_code::encode_i64(n);
+                if o[k] == triangle_pass::SPLIT {
+                    let v = [
+                        Vp::new(view, view.vertex(&t[0])),
+                        Vp::new(view, view.vertex(&t[1])),
+                        Vp::new(view, view.vertex(&t[2])),
+                    ];
+                    sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
+                    continue;
+                }
+                let [ia, ib, ic] = idx[k].map(|i| i as usize);
+                let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
+                let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
+                let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
+                let m = if ea <= eb {
+                    if ea <= ec {
+                        0
+                    } else {
+                        2
+                    }
+                } else if eb <= ec {
+                    1
+                } else {
+                    2
+                };
+                let word = pack(depth_key(t2(&view.relative(&t[m]))), code);
+                fb.write_min(col as u32, row as u32, word);
+                c.writes += 1;
+            }
+            continue;
+        }
+        // 3. Per triangle.
+        for (k, t) in pass.iter().enumerate() {
+            let [ia, ib, ic] = idx[k].map(|i| i as usize);
+            let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
+            if !INSIDE && ((ea == i64::MIN) | (eb == i64::MIN) | (ec == i64::MIN)) {
+                c.out_of_range += 1;
                 continue;
             }
-        }
-        if (a.e <= view.e_near) | (b.e <= view.e_near) | (cc.e <= view.e_near) {
-            c.near_culled += 1;
-            continue;
-        }
-        let zmin = a.nz.min(b.nz).min(cc.nz);
-        let zmax = a.nz.max(b.nz).max(cc.nz);
-        let ymin = a.ny.min(b.ny).min(cc.ny);
-        let ymax = a.ny.max(b.ny).max(cc.ny);
-        if (zmax - zmin >= 2) | (ymax - ymin >= 2) {
-            // Larger than a cell: the Sierpinski path, from exact values.
-            let v = [
-                Vp::new(view, view.vertex(&t[0])),
-                Vp::new(view, view.vertex(&t[1])),
-                Vp::new(view, view.vertex(&t[2])),
-            ];
-            let code = normal_code::encode_i64(n);
-            sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
-            continue;
-        }
-        // Test (7): pointers differ in both axes; the most common outcome
-        // is checked first (it counts the same: a triangle that misses and
-        // is also offscreen is counted offscreen, as in `draw`).
-        if (zmin == zmax) | (ymin == ymax) {
-            if (zmax <= 0) | (zmin >= w) | (ymax <= 0) | (ymin >= h) {
-                c.offscreen += 1;
+            let n = if SMALL {
+                let u = [
+                    t[1][0] as i64 - t[0][0] as i64,
+                    t[1][1] as i64 - t[0][1] as i64,
+                    t[1][2] as i64 - t[0][2] as i64,
+                ];
+                let v = [
+                    t[2][0] as i64 - t[0][0] as i64,
+                    t[2][1] as i64 - t[0][1] as i64,
+                    t[2][2] as i64 - t[0][2] as i64,
+                ];
+                [
+                    u[1] * v[2] - u[2] * v[1],
+                    u[2] * v[0] - u[0] * v[2],
+                    u[0] * v[1] - u[1] * v[0],
+                ]
             } else {
-                c.missed += 1;
+                plane_normal(t)
+            };
+            if (n[0] | n[1] | n[2]) == 0 {
+                c.degenerate += 1;
+                continue;
             }
-            continue;
-        }
-        // Hit index (8); the extent spans exactly one ray line per axis.
-        let col = zmax - 1;
-        let row = ymax - 1;
-        if (col < 0) | (col >= w) | (row < 0) | (row >= h) {
-            c.offscreen += 1;
-            continue;
-        }
-        // Stage 3: the vertex nearest the screen (the same tie rule as
-        // sierpinski.rs), (9)-(10).
-        let m = if a.e <= b.e {
-            if a.e <= cc.e {
-                0
+            if cull_back {
+                let r = view.relative(&t[0]);
+                let away = if SMALL {
+                    n[0] * r[0] + n[1] * r[1] + n[2] * r[2] >= 0
+                } else {
+                    faces_away(&n, &r)
+                };
+                if away {
+                    c.back_culled += 1;
+                    continue;
+                }
+            }
+            if (ea <= view.e_near) | (eb <= view.e_near) | (ec <= view.e_near) {
+                c.near_culled += 1;
+                continue;
+            }
+            let (za, zb, zc) = (vout.nz[ia], vout.nz[ib], vout.nz[ic]);
+            let (ya, yb, yc) = (vout.ny[ia], vout.ny[ib], vout.ny[ic]);
+            let zmin = za.min(zb).min(zc);
+            let zmax = za.max(zb).max(zc);
+            let ymin = ya.min(yb).min(yc);
+            let ymax = ya.max(yb).max(yc);
+            if (zmax - zmin >= 2) | (ymax - ymin >= 2) {
+                // Larger than a cell: the Sierpinski path, from exact values.
+                let v = [
+                    Vp::new(view, view.vertex(&t[0])),
+                    Vp::new(view, view.vertex(&t[1])),
+                    Vp::new(view, view.vertex(&t[2])),
+                ];
+                let code = normal_code::encode_i64(n);
+                sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
+                continue;
+            }
+            // Test (7): pointers differ in both axes; the most common
+            // outcome is checked first (it counts the same: a triangle that
+            // misses and is also offscreen is counted offscreen, as in `draw`).
+            if (zmin == zmax) | (ymin == ymax) {
+                if (zmax <= 0) | (zmin >= w) | (ymax <= 0) | (ymin >= h) {
+                    c.offscreen += 1;
+                } else {
+                    c.missed += 1;
+                }
+                continue;
+            }
+            // Hit index (8); the extent spans exactly one ray line per axis.
+            let col = zmax - 1;
+            let row = ymax - 1;
+            if (col < 0) | (col >= w) | (row < 0) | (row >= h) {
+                c.offscreen += 1;
+                continue;
+            }
+            // Stage 3: the vertex nearest the screen (the same tie rule as
+            // sierpinski.rs), (9)-(10).
+            let m = if ea <= eb {
+                if ea <= ec {
+                    0
+                } else {
+                    2
+                }
+            } else if eb <= ec {
+                1
             } else {
                 2
-            }
-        } else if b.e <= cc.e {
-            1
-        } else {
-            2
-        };
-        let word = pack(
-            depth_key(t2(&view.relative(&t[m]))),
-            normal_code::encode_i64(n),
-        );
-        fb.write_min(col as u32, row as u32, word);
-        c.writes += 1;
+            };
+            let word = pack(
+                depth_key(t2(&view.relative(&t[m]))),
+                normal_code::encode_i64(n),
+            );
+            fb.write_min(col as u32, row as u32, word);
+            c.writes += 1;
+        }
     }
 }
 

@@ -57,8 +57,30 @@ pub struct RenderStats {
     pub triangles_streamed: u64,
     /// Per-outcome counts of the triangles drawn.
     pub counters: Counters,
-    /// Seconds spent drawing (stages 1-4, or BVH build plus trace).
+    /// Seconds spent drawing (stages 1-4, or BVH build plus trace). For
+    /// [`StreamRenderer::render_parallel`], the draw stage's share of the
+    /// frame's wall time: `frame_s` times the share of the threads' busy
+    /// time that went to drawing (the rest decoded).
     pub draw_s: f64,
+    /// Wall seconds of [`StreamRenderer::render_parallel`] (decode and draw
+    /// together, all threads); 0 for the sequential path.
+    pub frame_s: f64,
+    /// Thread-seconds spent drawing, summed over threads (the per-core
+    /// cost: triangles per draw thread-second is the per-core rate).
+    pub draw_thread_s: f64,
+    /// Thread-seconds spent fetching (decoding) blocks in
+    /// [`StreamRenderer::render_parallel`].
+    pub decode_thread_s: f64,
+    /// CPU seconds the threads of [`StreamRenderer::render_parallel`] ran
+    /// (Linux `/proc/thread-self/schedstat`; 0 elsewhere), summed: on a
+    /// loaded machine a thread's wall time includes waiting for a core,
+    /// its CPU time does not.
+    pub cpu_s: f64,
+    /// The drawing share of `cpu_s` (by the threads' draw and decode wall
+    /// times): triangles per draw CPU-second is the per-core rate.
+    pub draw_cpu_s: f64,
+    /// Threads that drew.
+    pub threads: u32,
     /// Seconds spent building the BVH (`reference` only).
     pub bvh_build_s: f64,
     /// Seconds spent tracing rays (`reference` only).
@@ -67,6 +89,43 @@ pub struct RenderStats {
     pub samples_covered: u64,
     /// Fixed-point fraction bits `K` of the frame.
     pub k_bits: u32,
+}
+
+/// One thread's share of a parallel frame.
+#[derive(Default)]
+struct Tally {
+    blocks: u64,
+    culled_view: u64,
+    culled_facing: u64,
+    streamed: u64,
+    counters: Counters,
+    draw_s: f64,
+    decode_s: f64,
+    cpu_s: f64,
+    draw_cpu_s: f64,
+}
+
+/// CPU seconds the calling thread has run (Linux: the first field of
+/// `/proc/thread-self/schedstat`, nanoseconds); 0 where unavailable.
+fn thread_cpu_s() -> f64 {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()
+        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
+        .map_or(0.0, |ns| ns / 1e9)
+}
+
+impl Tally {
+    fn add(&mut self, o: &Tally) {
+        self.blocks += o.blocks;
+        self.culled_view += o.culled_view;
+        self.culled_facing += o.culled_facing;
+        self.streamed += o.streamed;
+        self.counters.add(&o.counters);
+        self.draw_s += o.draw_s;
+        self.decode_s += o.decode_s;
+        self.cpu_s += o.cpu_s;
+        self.draw_cpu_s += o.draw_cpu_s;
+    }
 }
 
 /// A frame in progress.
@@ -173,6 +232,119 @@ impl StreamRenderer {
         }
     }
 
+    /// Draws blocks `0..count` on all threads of rayon's pool, each thread
+    /// fetching (decoding) its next block itself and drawing it at once,
+    /// while it is in the thread's cache: `init` makes a thread's fetch
+    /// state (e.g. an open file with its own index), `fetch(state, i)`
+    /// returns block `i`'s triangles and bounds. Memory: the frame buffer
+    /// plus one block per thread. The frame does not depend on the order
+    /// or the thread count (atomic-minimum words, exact counter sums).
+    /// Not for `reference` (which must keep every triangle; use
+    /// [`StreamRenderer::render_block`]).
+    pub fn render_parallel<S, E, I, F>(&mut self, count: usize, init: I, fetch: F) -> Result<(), E>
+    where
+        E: Send,
+        I: Fn() -> Result<S, E> + Sync,
+        F: Fn(&mut S, usize) -> Result<(Vec<LatticeTriangle>, Option<BlockBounds>), E> + Sync,
+    {
+        assert!(
+            self.opts.method != Method::Reference,
+            "render_parallel draws streaming methods only"
+        );
+        if !self.batch.is_empty() {
+            self.draw();
+        }
+        let t0 = Instant::now();
+        let next = std::sync::atomic::AtomicUsize::new(0);
+        let threads = rayon::current_num_threads().max(1);
+        let this = &*self;
+        let parts: Vec<Result<Tally, E>> = (0..threads)
+            .into_par_iter()
+            .map(|_| {
+                let cpu0 = thread_cpu_s();
+                let mut state = init()?;
+                let mut t = Tally::default();
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                    if i >= count {
+                        break;
+                    }
+                    let t1 = Instant::now();
+                    let (tris, bounds) = fetch(&mut state, i)?;
+                    let t2 = Instant::now();
+                    this.draw_here(&tris, bounds.as_ref(), &mut t);
+                    t.decode_s += (t2 - t1).as_secs_f64();
+                    t.draw_s += t2.elapsed().as_secs_f64();
+                }
+                t.cpu_s = thread_cpu_s() - cpu0;
+                let busy = t.draw_s + t.decode_s;
+                t.draw_cpu_s = if busy > 0.0 {
+                    t.cpu_s * t.draw_s / busy
+                } else {
+                    0.0
+                };
+                Ok(t)
+            })
+            .collect();
+        let frame_s = t0.elapsed().as_secs_f64();
+        let mut all = Tally::default();
+        for p in parts {
+            let p = p?;
+            all.add(&p);
+        }
+        let st = &mut self.stats;
+        st.blocks += all.blocks;
+        st.blocks_culled_view += all.culled_view;
+        st.blocks_culled_facing += all.culled_facing;
+        st.triangles_streamed += all.streamed;
+        st.counters.add(&all.counters);
+        st.frame_s += frame_s;
+        st.draw_thread_s += all.draw_s;
+        st.decode_thread_s += all.decode_s;
+        st.cpu_s += all.cpu_s;
+        st.draw_cpu_s += all.draw_cpu_s;
+        let busy = all.draw_s + all.decode_s;
+        st.draw_s += if busy > 0.0 {
+            frame_s * all.draw_s / busy
+        } else {
+            0.0
+        };
+        st.threads = threads as u32;
+        Ok(())
+    }
+
+    /// Culls and draws one block on the calling thread (shared frame buffer).
+    fn draw_here(&self, tris: &[LatticeTriangle], bounds: Option<&BlockBounds>, t: &mut Tally) {
+        t.blocks += 1;
+        t.streamed += tris.len() as u64;
+        if let Some(b) = bounds {
+            match cull_block(&self.view, b, self.opts.culling == FaceCulling::Back) {
+                Some(Culled::View) => {
+                    t.culled_view += 1;
+                    return;
+                }
+                Some(Culled::Facing) => {
+                    t.culled_facing += 1;
+                    return;
+                }
+                None => {}
+            }
+        }
+        let (view, fb, opts) = (&self.view, &self.fb, self.opts);
+        let c = &mut t.counters;
+        c.triangles += tris.len() as u64;
+        match (opts.method, bounds) {
+            (Method::Paper, Some(b)) => {
+                paper::draw_block(view, fb, tris, &b.bbox, opts.culling, opts.subdivision, c)
+            }
+            (Method::Paper, None) => {
+                paper::draw_all(view, fb, tris, opts.culling, opts.subdivision, c)
+            }
+            (Method::Exact, _) => exact::draw_all(view, fb, tris, opts.culling, c),
+            (Method::Reference, _) => unreachable!("the reference keeps its triangles"),
+        }
+    }
+
     fn draw(&mut self) {
         let t0 = Instant::now();
         let (view, fb, opts) = (&self.view, &self.fb, self.opts);
@@ -209,7 +381,9 @@ impl StreamRenderer {
         self.stats.counters.add(&c);
         self.batch.clear();
         self.pieces.clear();
-        self.stats.draw_s += t0.elapsed().as_secs_f64();
+        let s = t0.elapsed().as_secs_f64();
+        self.stats.draw_s += s;
+        self.stats.threads = rayon::current_num_threads() as u32;
     }
 
     /// Draws what is left and decodes the frame.

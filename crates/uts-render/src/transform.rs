@@ -138,14 +138,14 @@ impl VertexFx {
 pub struct LatticeView {
     /// Fraction bits `K` of `z'`, `y'`, `e'`.
     pub k_bits: u32,
-    a_z: [i64; 3],
-    a_y: [i64; 3],
-    a_e: [i64; 3],
-    b_z: i64,
-    b_y: i64,
-    b_e: i64,
-    h_i: [i64; 3],
-    h_frac_fx: [i64; 3],
+    pub(crate) a_z: [i64; 3],
+    pub(crate) a_y: [i64; 3],
+    pub(crate) a_e: [i64; 3],
+    pub(crate) b_z: i64,
+    pub(crate) b_y: i64,
+    pub(crate) b_e: i64,
+    pub(crate) h_i: [i64; 3],
+    pub(crate) h_frac_fx: [i64; 3],
     /// Sample columns `W k`.
     pub width: i64,
     /// Sample rows `H k`.

@@ -414,3 +414,59 @@ fn blocks_outside_the_view_or_facing_away_are_culled_whole() {
     assert_eq!(r.stats.blocks_culled_view, 1);
     assert_eq!(r.stats.counters.triangles, t.len() as u64);
 }
+
+#[test]
+fn parallel_decode_and_draw_equals_the_sequential_stream() {
+    // Blocks with their boxes (and cones that cull nothing), drawn by
+    // `render_parallel` on pools of 1 and 3 threads, in a shuffled fetch
+    // order, against `render_block` in order: the same frame and counters.
+    let (_, l, t) = sphere(5);
+    let cam = camera_at(3.0);
+    let blocks: Vec<(Vec<LatticeTriangle>, BlockBounds)> = t
+        .chunks(500)
+        .map(|c| {
+            (
+                c.to_vec(),
+                BlockBounds {
+                    bbox: LatticeBox::around(c).unwrap(),
+                    cone: None,
+                },
+            )
+        })
+        .collect();
+    let scene = LatticeBox::around(&t).unwrap();
+    for m in [Method::Paper, Method::Exact] {
+        for ss in [Supersample::X1, Supersample::X16] {
+            let opts = RenderOptions::default().with_method(m).with_supersample(ss);
+            let mut s = StreamRenderer::new(&cam, &l, scene, opts).unwrap();
+            for (tris, b) in &blocks {
+                s.render_block(tris, Some(b));
+            }
+            let want = s.finish();
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let got = pool.install(|| {
+                    let mut p = StreamRenderer::new(&cam, &l, scene, opts).unwrap();
+                    let n = blocks.len();
+                    p.render_parallel(
+                        n,
+                        || Ok::<(), ()>(()),
+                        |_, i| {
+                            let (tris, b) = &blocks[(i * 7) % n];
+                            Ok((tris.clone(), Some(*b)))
+                        },
+                    )
+                    .unwrap();
+                    p.finish()
+                });
+                assert_eq!(got.frame, want.frame, "{m:?} {ss:?} {threads}");
+                assert_eq!(got.stats.counters, want.stats.counters);
+                assert_eq!(got.stats.triangles_streamed, want.stats.triangles_streamed);
+                assert!(got.stats.counters.writes > 0);
+            }
+        }
+    }
+}

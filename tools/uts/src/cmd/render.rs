@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use uts_format::{BlockReader, Lattice, LatticeTriangle};
+use uts_format::{BlockReader, IndexedReader, Lattice, LatticeTriangle};
 use uts_render::image_out::{write_depth_png, write_rgb_png};
 use uts_render::quantize::quantize_mesh;
 use uts_render::shade::{depth_image, normal_image, shade};
@@ -165,10 +165,16 @@ struct CameraFile {
 /// Seconds per stage.
 #[derive(Serialize, Default, Clone, Copy)]
 struct Seconds {
-    /// Reading and decoding blocks (or reading and snapping a mesh).
+    /// Reading and decoding blocks (or reading and snapping a mesh); from a
+    /// raw file decoded on all threads, thread-seconds summed over threads.
     decode: f64,
-    /// Stages 1-4 (or BVH build and trace).
+    /// Stages 1-4 (or BVH build and trace). From a raw file, where every
+    /// thread decodes and draws its own blocks, the draw stage's share of
+    /// `frame` (see `stats.draw_thread_s`, `stats.decode_thread_s`).
     draw: f64,
+    /// Decoding and drawing together, wall time (a raw file decoded on all
+    /// threads; for other inputs decode + draw).
+    frame: f64,
     /// BVH build (`reference`).
     bvh_build: f64,
     /// Ray tracing (`reference`).
@@ -312,6 +318,22 @@ fn build_camera(a: &Args, centre: DVec3, radius_m: f64) -> Result<Camera, CmdErr
     Ok(cam)
 }
 
+/// The number of blocks when the input can be decoded in parallel (a raw
+/// packed file on disk, with an index, for a streaming method); `None`
+/// otherwise (standard input, zstd transport, `reference`, a bad index:
+/// then the sequential reader runs and reports any error).
+fn parallel_blocks(a: &Args, h: &uts_format::Header, opts: RenderOptions) -> Option<usize> {
+    if a.input.as_os_str() == "-"
+        || opts.method == Method::Reference
+        || h.transport != uts_format::Transport::Raw
+    {
+        return None;
+    }
+    let f = File::open(&a.input).ok()?;
+    let r = IndexedReader::open(BufReader::new(f)).ok()?;
+    Some(r.index().len())
+}
+
 struct Pass {
     rendered: Rendered,
     camera: Camera,
@@ -344,6 +366,52 @@ fn render_pass(
             let mut r =
                 StreamRenderer::new(&camera, &h.lattice, scene, opts).map_err(CmdError::input)?;
             let mut largest = 0u64;
+            if let Some(count) = parallel_blocks(a, &h, opts) {
+                // A raw file on disk: every thread decodes its next block
+                // through its own index reader and draws it at once.
+                let path = a.input.clone();
+                let largest_seen = std::sync::atomic::AtomicU64::new(0);
+                r.render_parallel(
+                    count,
+                    || {
+                        File::open(&path)
+                            .map_err(|e| CmdError::Input(format!("cannot open {label}: {e}")))
+                            .and_then(|f| {
+                                IndexedReader::open(BufReader::new(f))
+                                    .map_err(|e| CmdError::Input(format!("{label}: {e}")))
+                            })
+                    },
+                    |reader, i| {
+                        let b = reader
+                            .block(i as u32)
+                            .map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
+                        largest_seen.fetch_max(
+                            b.triangles.len() as u64,
+                            std::sync::atomic::Ordering::Relaxed,
+                        );
+                        let bounds = BlockBounds {
+                            bbox: LatticeBox {
+                                min: b.bbox_lsb[0],
+                                max: b.bbox_lsb[1],
+                            },
+                            cone: Some(NormalCone {
+                                axis: b.normal_cone.axis,
+                                cos_half_angle: b.normal_cone.cos_half_angle,
+                            }),
+                        };
+                        Ok((b.triangles, Some(bounds)))
+                    },
+                )?;
+                let rendered = r.finish();
+                decode_s += rendered.stats.decode_thread_s;
+                return Ok(Pass {
+                    rendered,
+                    camera,
+                    decode_s,
+                    largest_block: largest_seen.into_inner(),
+                    source: "packed",
+                });
+            }
             loop {
                 let t0 = Instant::now();
                 let next = reader.next();
@@ -453,6 +521,11 @@ pub fn run(a: Args) -> CmdResult {
     let seconds = Seconds {
         decode: pass.decode_s,
         draw: stats.draw_s,
+        frame: if stats.frame_s > 0.0 {
+            stats.frame_s
+        } else {
+            pass.decode_s + stats.draw_s
+        },
         bvh_build: stats.bvh_build_s,
         trace: stats.trace_s,
         shade_and_write: shade_s,

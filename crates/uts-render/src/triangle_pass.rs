@@ -1,0 +1,144 @@
+//! The per-triangle checks of the `paper` fast path for a pass of
+//! triangles whose vertices went through [`crate::vertex_pass`]: one
+//! branch-free loop (SIMD, AVX-512 where the CPU has it) that gives every
+//! triangle its outcome in [`crate::paper::draw`]'s order — degenerate, back
+//! face, near plane, larger than a cell (Sierpinski), offscreen, missed by
+//! test (7), or a hit — so that only the few hits and splits are handled one
+//! by one.
+//!
+//! Valid for a block whose vertices all lie in the scene box and whose
+//! extent and distance from the eye make the integer normal fit `i32` and
+//! the back-face dot product `i64`: paper.rs checks both per block (from
+//! the block's box) and otherwise takes its scalar path.
+
+use uts_format::LatticeTriangle;
+
+use crate::framebuffer::DEPTH_FRAC_BITS;
+use crate::transform::LatticeView;
+use crate::vertex_pass::VertexOut;
+
+/// Outcome: the plane normal is zero.
+pub const DEGENERATE: u8 = 1;
+/// Outcome: facing away from the eye or edge-on (with back-face culling).
+pub const BACK: u8 = 2;
+/// Outcome: a vertex at or behind the near plane.
+pub const NEAR: u8 = 3;
+/// Outcome: the pointers span two or more cells (Sierpinski path).
+pub const SPLIT: u8 = 4;
+/// Outcome: wholly outside the ray grid.
+pub const OFFSCREEN: u8 = 5;
+/// Outcome: test (7) failed.
+pub const MISSED: u8 = 6;
+/// Outcome: a hit at ray `(max N_Z - 1, max N_Y - 1)`.
+pub const HIT: u8 = 7;
+
+/// Classifies `tris` (with their vertex indices into `v`) into `out`.
+pub fn run(
+    view: &LatticeView,
+    tris: &[LatticeTriangle],
+    idx: &[[u16; 3]],
+    v: &VertexOut,
+    cull_back: bool,
+    out: &mut [u8],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
+            // SAFETY: the CPU has the features `run_avx512` is compiled for.
+            unsafe { run_avx512(view, tris, idx, v, cull_back, out) };
+            return;
+        }
+    }
+    run_any(view, tris, idx, v, cull_back, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+unsafe fn run_avx512(
+    view: &LatticeView,
+    tris: &[LatticeTriangle],
+    idx: &[[u16; 3]],
+    v: &VertexOut,
+    cull_back: bool,
+    out: &mut [u8],
+) {
+    run_any(view, tris, idx, v, cull_back, out);
+}
+
+#[inline(always)]
+fn run_any(
+    view: &LatticeView,
+    tris: &[LatticeTriangle],
+    idx: &[[u16; 3]],
+    v: &VertexOut,
+    cull_back: bool,
+    out: &mut [u8],
+) {
+    let n = tris.len().min(idx.len()).min(out.len());
+    let (w, h, en) = (view.width as i32, view.height as i32, view.e_near);
+    let hi = view.h_i;
+    let hf = view.h_frac_fx;
+    for k in 0..n {
+        let t = &tris[k];
+        let [ia, ib, ic] = idx[k].map(|i| i as usize & (crate::vertex_pass::MAX_VERTICES - 1));
+        let (ea, eb, ec) = (v.e[ia], v.e[ib], v.e[ic]);
+        let (za, zb, zc) = (v.nz[ia], v.nz[ib], v.nz[ic]);
+        let (ya, yb, yc) = (v.ny[ia], v.ny[ib], v.ny[ic]);
+        let u = [
+            t[1][0].wrapping_sub(t[0][0]),
+            t[1][1].wrapping_sub(t[0][1]),
+            t[1][2].wrapping_sub(t[0][2]),
+        ];
+        let s = [
+            t[2][0].wrapping_sub(t[0][0]),
+            t[2][1].wrapping_sub(t[0][1]),
+            t[2][2].wrapping_sub(t[0][2]),
+        ];
+        let m = |a: i32, b: i32| a.wrapping_mul(b);
+        let n0 = m(u[1], s[2]).wrapping_sub(m(u[2], s[1]));
+        let n1 = m(u[2], s[0]).wrapping_sub(m(u[0], s[2]));
+        let n2 = m(u[0], s[1]).wrapping_sub(m(u[1], s[0]));
+        let r = |a: usize| ((t[0][a] as i64).wrapping_sub(hi[a]) << DEPTH_FRAC_BITS) - hf[a];
+        let dot = (n0 as i64)
+            .wrapping_mul(r(0))
+            .wrapping_add((n1 as i64).wrapping_mul(r(1)))
+            .wrapping_add((n2 as i64).wrapping_mul(r(2)));
+        let degenerate = (n0 | n1 | n2) == 0;
+        let away = cull_back & (dot >= 0);
+        let near = (ea <= en) | (eb <= en) | (ec <= en);
+        let zmin = za.min(zb).min(zc);
+        let zmax = za.max(zb).max(zc);
+        let ymin = ya.min(yb).min(yc);
+        let ymax = ya.max(yb).max(yc);
+        let split = (zmax - zmin >= 2) | (ymax - ymin >= 2);
+        let fail7 = (zmin == zmax) | (ymin == ymax);
+        let off = (zmax <= 0) | (zmin >= w) | (ymax <= 0) | (ymin >= h);
+        let col_off = (zmax < 1) | (zmax > w) | (ymax < 1) | (ymax > h);
+        let o7 = if fail7 {
+            if off {
+                OFFSCREEN
+            } else {
+                MISSED
+            }
+        } else if col_off {
+            OFFSCREEN
+        } else {
+            HIT
+        };
+        let o = if degenerate {
+            DEGENERATE
+        } else if away {
+            BACK
+        } else if near {
+            NEAR
+        } else if split {
+            SPLIT
+        } else {
+            o7
+        };
+        out[k] = o;
+    }
+}

@@ -1,0 +1,169 @@
+//! Stage 1 and the position pointers (5), (6) for a run of vertices in
+//! structure-of-arrays form, the `paper` fast path's vertex work
+//! (paper.rs): one branch-free loop that the compiler turns into SIMD code
+//! (AVX-512 where the CPU has it, chosen at run time; the same loop without
+//! it elsewhere), producing exactly the integers of
+//! [`LatticeView::project`] and [`LatticeView::pointers`].
+//!
+//! Per vertex: `d = q - h` (3 subtractions), `z'`, `y'`, `e'` (9 multiplies,
+//! 9 adds), one reciprocal of `2 e'` shared by both axes and the exact
+//! ceiling of [`crate::transform::ceil_div_recip`] (one multiply and three
+//! compares per axis). The rare vertex whose quotient exceeds `2^40` (far
+//! off-screen, or almost on the eye plane) is marked and finished by the
+//! integer division afterwards. Pointers are clamped to `±2^30` (see
+//! paper.rs for why that changes no outcome). Arithmetic wraps so that a
+//! vertex outside the scene box (marked `e = i64::MIN`, nothing else used)
+//! cannot overflow.
+
+use crate::transform::{ceil_div_int, LatticeView};
+
+/// Most vertices one pass takes (a power of two: an index masked with
+/// `MAX_VERTICES - 1` needs no bounds check).
+pub const MAX_VERTICES: usize = 1024;
+
+/// Stage-1 output of a pass: per vertex `e'` and the pointers.
+pub struct VertexOut {
+    /// `e'`, or `i64::MIN` for a vertex outside the scene box.
+    pub e: [i64; MAX_VERTICES],
+    /// `N_Z`, clamped to `±2^30`; meaningless when `e' <= e_near`.
+    pub nz: [i32; MAX_VERTICES],
+    /// `N_Y`, clamped likewise.
+    pub ny: [i32; MAX_VERTICES],
+}
+
+impl Default for VertexOut {
+    fn default() -> Self {
+        VertexOut {
+            e: [0; MAX_VERTICES],
+            nz: [0; MAX_VERTICES],
+            ny: [0; MAX_VERTICES],
+        }
+    }
+}
+
+/// Lattice coordinates of the vertices of a pass.
+pub struct VertexIn {
+    /// x.
+    pub x: [i32; MAX_VERTICES],
+    /// y.
+    pub y: [i32; MAX_VERTICES],
+    /// z.
+    pub z: [i32; MAX_VERTICES],
+}
+
+impl Default for VertexIn {
+    fn default() -> Self {
+        VertexIn {
+            x: [0; MAX_VERTICES],
+            y: [0; MAX_VERTICES],
+            z: [0; MAX_VERTICES],
+        }
+    }
+}
+
+const CLAMP: i64 = 1 << 30;
+const BIG: f64 = (1u64 << 40) as f64;
+
+/// Runs stage 1 over the first `n` vertices of `q` into `out`. `INSIDE`:
+/// every vertex is known to lie in the scene box (no range check).
+pub fn run<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: &mut VertexOut) {
+    let n = n.min(MAX_VERTICES);
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx512f")
+            && std::arch::is_x86_feature_detected!("avx512dq")
+            && std::arch::is_x86_feature_detected!("avx512vl")
+        {
+            // SAFETY: the CPU has the features `run_avx512` is compiled for.
+            unsafe { run_avx512::<INSIDE>(view, q, n, out) };
+            return;
+        }
+    }
+    run_any::<INSIDE>(view, q, n, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+unsafe fn run_avx512<const INSIDE: bool>(
+    view: &LatticeView,
+    q: &VertexIn,
+    n: usize,
+    out: &mut VertexOut,
+) {
+    run_any::<INSIDE>(view, q, n, out);
+}
+
+#[inline(always)]
+fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: &mut VertexOut) {
+    let c = view;
+    let (w1, h1, e_near) = (view.width - 1, view.height - 1, view.e_near);
+    let s = &view.scene;
+    let (x0, y0, z0) = (s.min[0], s.min[1], s.min[2]);
+    let (xs, ys, zs) = (
+        s.max[0].wrapping_sub(x0) as u32,
+        s.max[1].wrapping_sub(y0) as u32,
+        s.max[2].wrapping_sub(z0) as u32,
+    );
+    let mut any_big = false;
+    let (qx, qy, qz) = (&q.x[..n], &q.y[..n], &q.z[..n]);
+    let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
+    for i in 0..n {
+        let (px, py, pz) = (qx[i], qy[i], qz[i]);
+        let d0 = (px as i64).wrapping_sub(c.h_i[0]);
+        let d1 = (py as i64).wrapping_sub(c.h_i[1]);
+        let d2 = (pz as i64).wrapping_sub(c.h_i[2]);
+        let dot = |a: &[i64; 3], b: i64| {
+            a[0].wrapping_mul(d0)
+                .wrapping_add(a[1].wrapping_mul(d1))
+                .wrapping_add(a[2].wrapping_mul(d2))
+                .wrapping_add(b)
+        };
+        let z = dot(&c.a_z, c.b_z);
+        let y = dot(&c.a_y, c.b_y);
+        let e = dot(&c.a_e, c.b_e);
+        let es = e.max(1);
+        let e2 = es.wrapping_mul(2);
+        let inv = 1.0 / e2 as f64;
+        let az = z.wrapping_mul(2).wrapping_add(w1.wrapping_mul(es));
+        let ay = y.wrapping_mul(2).wrapping_add(h1.wrapping_mul(es));
+        let (nz, bz) = ceil_fast(az, e2, inv);
+        let (ny, by) = ceil_fast(ay, e2, inv);
+        let ok = INSIDE
+            || (((px.wrapping_sub(x0) as u32) <= xs)
+                & ((py.wrapping_sub(y0) as u32) <= ys)
+                & ((pz.wrapping_sub(z0) as u32) <= zs));
+        any_big |= (bz | by) & ok & (e > e_near);
+        oe[i] = if ok { e } else { i64::MIN };
+        onz[i] = nz.clamp(-CLAMP, CLAMP) as i32;
+        ony[i] = ny.clamp(-CLAMP, CLAMP) as i32;
+    }
+    if any_big {
+        // The rare vertices far off-screen: the exact integer division.
+        for i in 0..n {
+            let e = oe[i];
+            if e == i64::MIN || e <= e_near {
+                continue;
+            }
+            let [z, y, _] = view.project(&[qx[i], qy[i], qz[i]]);
+            let e2 = 2 * e;
+            onz[i] = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            ony[i] = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+        }
+    }
+}
+
+/// [`crate::transform::ceil_div_recip`] without its branch: the result
+/// (exact when the flag is false) and whether the estimate exceeded `2^40`.
+#[inline(always)]
+fn ceil_fast(a: i64, b: i64, inv: f64) -> (i64, bool) {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    let x = a as f64 * inv;
+    let big = x.abs() > BIG;
+    let xc = if big { 0.0 } else { x };
+    let q = ((xc + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    let r = a.wrapping_sub(q.wrapping_mul(b));
+    (
+        q + (r > 0) as i64 + (r > b) as i64 - (r <= b.wrapping_neg()) as i64,
+        big,
+    )
+}
