@@ -21,6 +21,15 @@ the same mesh and camera, in the same run.
 - Every figure is the median of ``--repeat`` runs; triangles per second are
   input triangles over the frame time; ratios are against Embree's
   prebuilt and with-build times at the same supersampling.
+- CPU time, less sensitive to a loaded machine than wall time: for uts the
+  whole process's user + system time (``cpu_s``: reading, decoding,
+  drawing, shading, PNG) and, where the binary reports it, the draw
+  stage's CPU seconds (``stats.draw_cpu_s``; triangles per draw
+  CPU-second is the per-core rate); for Embree the Python process's CPU
+  time around the trace (``trace_cpu_s``) and the build.
+- ``--baseline-bin OLD_UTS``: every uts run is repeated with that binary,
+  alternating run by run, so before/after figures come from the same run
+  (rows ``who`` = ``METHOD@baseline``).
 
 Exit code 0 on success, 2 on unusable input.
 """
@@ -30,6 +39,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -55,6 +65,7 @@ def embree(tris: np.ndarray, eye: np.ndarray, dirs: np.ndarray) -> dict:
     from embreex import rtcore_scene as rtcs
     from embreex.mesh_construction import TriangleMesh
 
+    c0 = time.process_time()
     t0 = time.perf_counter()
     scene = rtcs.EmbreeScene()
     TriangleMesh(scene, tris)
@@ -62,9 +73,13 @@ def embree(tris: np.ndarray, eye: np.ndarray, dirs: np.ndarray) -> dict:
     scene.run(eye[None].astype(np.float32), one, output=1)  # commits: builds the BVH
     t1 = time.perf_counter()
     origins = np.broadcast_to(eye.astype(np.float32), dirs.shape).copy()
+    c1 = time.process_time()
+    t1b = time.perf_counter()
     res = scene.run(origins, dirs, output=1)
     t2 = time.perf_counter()
-    return {"build_s": t1 - t0, "trace_s": t2 - t1, "covered": int((res["primID"] >= 0).sum())}
+    c2 = time.process_time()
+    return {"build_s": t1 - t0, "trace_s": t2 - t1b, "build_cpu_s": c1 - c0, "trace_cpu_s": c2 - c1,
+            "covered": int((res["primID"] >= 0).sum())}
 
 
 def main() -> int:
@@ -81,6 +96,7 @@ def main() -> int:
     ap.add_argument("--methods", default="paper,exact,reference")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--baseline-bin", help="another uts binary to run alternately (before/after)")
     a = ap.parse_args()
     if (a.eye is None) != (a.look_at is None):
         print("bench_render_embree: give --eye and --look-at together", file=sys.stderr)
@@ -117,38 +133,73 @@ def main() -> int:
             e_trace = statistics.median(x["trace_s"] for x in e)
             rows.append({"who": "embree", "threads": 1, "supersample": ss, "frame_s": e_trace,
                          "build_s": e_build, "frame_with_build_s": e_build + e_trace,
-                         "rays_per_s": len(dirs) / e_trace, "covered_samples": e[0]["covered"]})
+                         "trace_cpu_s": statistics.median(x["trace_cpu_s"] for x in e),
+                         "build_cpu_s": statistics.median(x["build_cpu_s"] for x in e),
+                         "rays_per_s": len(dirs) / e_trace, "covered_samples": e[0]["covered"],
+                         "runs": e})
+            bins = [("", str(uc.uts_bin()))]
+            if a.baseline_bin:
+                bins.append(("@baseline", a.baseline_bin))
             for m in a.methods.split(","):
                 for t in threads:
                     env = {**os.environ, "RAYON_NUM_THREADS": str(t)}
-                    times = []
+                    runs = {tag: [] for tag, _ in bins}
                     for _ in range(a.repeat):
-                        cmd = [str(uc.uts_bin()), "render", a.packed, "-o", png, "--method", m,
-                               "--supersample", str(ss), "--json", *cam_args]
-                        out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
-                        if out.returncode != 0:
-                            print(f"bench_render_embree: {' '.join(cmd)}: {out.stderr}", file=sys.stderr)
-                            return 2
-                        times.append(json.loads(out.stdout)["seconds"]["draw"])
-                    ft = statistics.median(times)
-                    rows.append({"who": m, "threads": t, "supersample": ss, "frame_s": ft,
-                                 "triangles_per_s": n_tris / ft,
-                                 "vs_embree_prebuilt": e_trace / ft,
-                                 "vs_embree_with_build": (e_build + e_trace) / ft})
+                        for tag, b in bins:
+                            cmd = [b, "render", a.packed, "-o", png, "--method", m,
+                                   "--supersample", str(ss), "--json", *cam_args]
+                            r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                            out = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+                            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+                            if out.returncode != 0:
+                                print(f"bench_render_embree: {' '.join(cmd)}: {out.stderr}", file=sys.stderr)
+                                return 2
+                            j = json.loads(out.stdout)
+                            sec, st = j["seconds"], j.get("stats", {})
+                            runs[tag].append({
+                                "draw_s": sec["draw"],
+                                "frame_s": sec.get("frame", sec["draw"] + sec.get("decode", 0.0)),
+                                "decode_s": sec.get("decode", 0.0),
+                                "cpu_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
+                                "draw_cpu_s": st.get("draw_cpu_s") or None,
+                                "children": j.get("children", 0),
+                                "samples_covered": j.get("samples_covered", 0)})
+                    for tag, _ in bins:
+                        rs = runs[tag]
+                        ft = statistics.median(x["draw_s"] for x in rs)
+                        full = statistics.median(x["frame_s"] for x in rs)
+                        cpu = statistics.median(x["cpu_s"] for x in rs)
+                        dc = [x["draw_cpu_s"] for x in rs if x["draw_cpu_s"]]
+                        dcpu = statistics.median(dc) if dc else None
+                        rows.append({"who": m + tag, "threads": t, "supersample": ss, "frame_s": ft,
+                                     "decode_and_draw_s": full, "cpu_s": cpu, "draw_cpu_s": dcpu,
+                                     "triangles_per_s": n_tris / ft,
+                                     "triangles_per_s_decode_and_draw": n_tris / full,
+                                     "triangles_per_cpu_s": n_tris / cpu,
+                                     "triangles_per_draw_cpu_s": n_tris / dcpu if dcpu else None,
+                                     "vs_embree_prebuilt": e_trace / ft,
+                                     "vs_embree_with_build": (e_build + e_trace) / ft,
+                                     "runs": rs})
     report = {"packed": a.packed, "triangles": n_tris, "width": a.width, "height": a.height,
               "camera": cam, "cpu_count": os.cpu_count(), "repeat": a.repeat, "rows": rows}
     if a.json:
         print(json.dumps(report))
     else:
         print(f"{a.packed}: {n_tris} triangles, {a.width}x{a.height}, median of {a.repeat}")
-        print(f"{'who':<10} {'thr':>3} {'ss':>3} {'frame ms':>10} {'M tri/s':>9} {'x Embree':>9} {'x Embree+build':>15}")
+        print(f"{'who':<16} {'thr':>3} {'ss':>3} {'frame ms':>10} {'M tri/s':>9} {'x Embree':>9} "
+              f"{'x Embree+build':>15} {'dec+draw ms':>12} {'CPU ms':>8} {'draw CPU ms':>12} {'M tri/draw-CPU-s':>17}")
         for r in rows:
             if r["who"] == "embree":
-                print(f"{'embree':<10} {1:>3} {r['supersample']:>3} {1e3 * r['frame_s']:>10.1f} "
-                      f"{'':>9} {'1.00':>9} {'build ' + format(1e3 * r['build_s'], '.0f') + ' ms':>15}")
+                print(f"{'embree':<16} {1:>3} {r['supersample']:>3} {1e3 * r['frame_s']:>10.1f} "
+                      f"{'':>9} {'1.00':>9} {'build ' + format(1e3 * r['build_s'], '.0f') + ' ms':>15} "
+                      f"{'':>12} {1e3 * r['trace_cpu_s']:>8.1f}")
             else:
-                print(f"{r['who']:<10} {r['threads']:>3} {r['supersample']:>3} {1e3 * r['frame_s']:>10.1f} "
-                      f"{r['triangles_per_s'] / 1e6:>9.1f} {r['vs_embree_prebuilt']:>9.2f} {r['vs_embree_with_build']:>15.2f}")
+                dc = r["draw_cpu_s"]
+                print(f"{r['who']:<16} {r['threads']:>3} {r['supersample']:>3} {1e3 * r['frame_s']:>10.1f} "
+                      f"{r['triangles_per_s'] / 1e6:>9.1f} {r['vs_embree_prebuilt']:>9.2f} {r['vs_embree_with_build']:>15.2f} "
+                      f"{1e3 * r['decode_and_draw_s']:>12.1f} {1e3 * r['cpu_s']:>8.1f} "
+                      f"{format(1e3 * dc, '.1f') if dc else '-':>12} "
+                      f"{format(r['triangles_per_draw_cpu_s'] / 1e6, '.1f') if dc else '-':>17}")
     return 0
 
 

@@ -109,6 +109,23 @@ impl FrameBuffer {
         }
     }
 
+    /// [`FrameBuffer::write_min`] of `pack(key, payload())`, calling
+    /// `payload` only when the word can win: a stored word at or below
+    /// `key << 24` (a nearer hit, or the same depth with payload 0) beats
+    /// every word with this key. The same stored words as the eager form.
+    #[inline]
+    pub fn write_min_lazy(&self, col: u32, row: u32, key: u64, payload: impl FnOnce() -> u32) {
+        let i = row as usize * self.width as usize + col as usize;
+        let slot = &self.words[i];
+        if slot.load(Ordering::Relaxed) <= pack(key, 0) {
+            return;
+        }
+        let word = pack(key, payload());
+        if slot.load(Ordering::Relaxed) > word {
+            slot.fetch_min(word, Ordering::Relaxed);
+        }
+    }
+
     /// The stored words, row-major.
     pub fn words(&self) -> Vec<u64> {
         self.words
@@ -134,6 +151,16 @@ mod tests {
             let b = a.saturating_add(d);
             prop_assert!(depth_key(a) <= depth_key(b));
             prop_assert!(depth_key(a) < 1u64 << 40);
+        }
+
+        #[test]
+        fn lazy_writes_keep_the_same_words(w in proptest::collection::vec((0u32..4, 0u64..8, 0u32..4), 0..64)) {
+            let (eager, lazy) = (FrameBuffer::new(4, 1), FrameBuffer::new(4, 1));
+            for &(col, key, payload) in &w {
+                eager.write_min(col, 0, pack(key, payload));
+                lazy.write_min_lazy(col, 0, key, || payload);
+            }
+            prop_assert_eq!(eager.words(), lazy.words());
         }
 
         #[test]

@@ -26,7 +26,7 @@
 use uts_format::{LatticePoint, LatticeTriangle};
 
 use crate::counters::Counters;
-use crate::framebuffer::{depth_key, pack, FrameBuffer, DEPTH_FRAC_BITS};
+use crate::framebuffer::{depth_key, FrameBuffer, DEPTH_FRAC_BITS};
 use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::sierpinski::{self, Vp};
@@ -279,9 +279,8 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
             for &k in &list[..m] {
                 let k = k as usize;
                 let t = &pass[k];
-                let n = plane_normal(t);
-                let code = normal_code::encode_i64(n);
                 if o[k] == triangle_pass::SPLIT {
+                    let code = normal_code::encode_i64(plane_normal(t));
                     let v = [
                         Vp::new(view, view.vertex(&t[0])),
                         Vp::new(view, view.vertex(&t[1])),
@@ -305,8 +304,10 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 } else {
                     2
                 };
-                let word = pack(depth_key(t2(&view.relative(&t[m]))), code);
-                fb.write_min(col as u32, row as u32, word);
+                let key = depth_key(t2(&view.relative(&t[m])));
+                fb.write_min_lazy(col as u32, row as u32, key, || {
+                    normal_code::encode_i64(plane_normal(t))
+                });
                 c.writes += 1;
             }
             continue;
@@ -406,11 +407,8 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
             } else {
                 2
             };
-            let word = pack(
-                depth_key(t2(&view.relative(&t[m]))),
-                normal_code::encode_i64(n),
-            );
-            fb.write_min(col as u32, row as u32, word);
+            let key = depth_key(t2(&view.relative(&t[m])));
+            fb.write_min_lazy(col as u32, row as u32, key, || normal_code::encode_i64(n));
             c.writes += 1;
         }
     }

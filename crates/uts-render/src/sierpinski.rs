@@ -26,12 +26,14 @@ pub struct Vp {
 }
 
 impl Vp {
-    /// A vertex and its pointers (two divisions).
+    /// A vertex in front of the near plane and its pointers (one division:
+    /// [`LatticeView::pointers_zye`], the same integers as
+    /// [`LatticeView::pointers`]).
     #[inline(always)]
     pub fn new(view: &LatticeView, v: VertexFx) -> Vp {
         Vp {
             v,
-            n: view.pointers(&v),
+            n: view.pointers_zye(v.z, v.y, v.e),
         }
     }
 }
