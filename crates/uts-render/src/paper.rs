@@ -30,7 +30,7 @@ use crate::framebuffer::{depth_key, FrameBuffer, DEPTH_FRAC_BITS};
 use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::sierpinski::{self, Vp};
-use crate::transform::{t2, LatticeBox, LatticeView};
+use crate::transform::{t2, LatticeBox, LatticeView, VertexFx};
 use crate::triangle::{plane_normal, prepare};
 use crate::triangle_pass;
 use crate::vertex_pass::{self, VertexIn, VertexOut};
@@ -146,6 +146,29 @@ thread_local! {
         outcome: [0; PASS_TRIANGLES],
         list: [0; PASS_TRIANGLES],
     }));
+}
+
+/// A split triangle's vertex for the Sierpinski path from the vertex
+/// pass's values (the same `z'`, `y'`, `e'`); its pointers are exact unless
+/// clamped, and then recomputed.
+#[inline(always)]
+fn split_vertex(view: &LatticeView, v: &VertexOut, i: usize, q: &LatticePoint) -> Vp {
+    let (nz, ny) = (v.nz[i], v.ny[i]);
+    const C: i32 = 1 << 30;
+    let fx = VertexFx {
+        z: v.z[i],
+        y: v.y[i],
+        e: v.e[i],
+        r: view.relative(q),
+    };
+    if nz.abs() < C && ny.abs() < C {
+        Vp {
+            v: fx,
+            n: (nz as i64, ny as i64),
+        }
+    } else {
+        Vp::new(view, fx)
+    }
 }
 
 /// The fast path of stages 1-4 (see [`draw_block`]). `INSIDE`: every
@@ -281,10 +304,11 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 let t = &pass[k];
                 if o[k] == triangle_pass::SPLIT {
                     let code = normal_code::encode_i64(plane_normal(t));
+                    let [ia, ib, ic] = idx[k];
                     let v = [
-                        Vp::new(view, view.vertex(&t[0])),
-                        Vp::new(view, view.vertex(&t[1])),
-                        Vp::new(view, view.vertex(&t[2])),
+                        split_vertex(view, vout, ia as usize, &t[0]),
+                        split_vertex(view, vout, ib as usize, &t[1]),
+                        split_vertex(view, vout, ic as usize, &t[2]),
                     ];
                     sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
                     continue;

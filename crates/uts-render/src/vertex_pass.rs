@@ -21,8 +21,12 @@ use crate::transform::{ceil_div_int, LatticeView};
 /// `MAX_VERTICES - 1` needs no bounds check).
 pub const MAX_VERTICES: usize = 1024;
 
-/// Stage-1 output of a pass: per vertex `e'` and the pointers.
+/// Stage-1 output of a pass: per vertex `z'`, `y'`, `e'` and the pointers.
 pub struct VertexOut {
+    /// `z'` (meaningless outside the scene box).
+    pub z: [i64; MAX_VERTICES],
+    /// `y'` (likewise).
+    pub y: [i64; MAX_VERTICES],
     /// `e'`, or `i64::MIN` for a vertex outside the scene box.
     pub e: [i64; MAX_VERTICES],
     /// `N_Z`, clamped to `±2^30`; meaningless when `e' <= e_near`.
@@ -34,6 +38,8 @@ pub struct VertexOut {
 impl Default for VertexOut {
     fn default() -> Self {
         VertexOut {
+            z: [0; MAX_VERTICES],
+            y: [0; MAX_VERTICES],
             e: [0; MAX_VERTICES],
             nz: [0; MAX_VERTICES],
             ny: [0; MAX_VERTICES],
@@ -106,6 +112,7 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
     );
     let mut any_big = false;
     let (qx, qy, qz) = (&q.x[..n], &q.y[..n], &q.z[..n]);
+    let (oz, oy) = (&mut out.z[..n], &mut out.y[..n]);
     let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
     for i in 0..n {
         let (px, py, pz) = (qx[i], qy[i], qz[i]);
@@ -133,6 +140,8 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
                 & ((py.wrapping_sub(y0) as u32) <= ys)
                 & ((pz.wrapping_sub(z0) as u32) <= zs));
         any_big |= (bz | by) & ok & (e > e_near);
+        oz[i] = z;
+        oy[i] = y;
         oe[i] = if ok { e } else { i64::MIN };
         onz[i] = nz.clamp(-CLAMP, CLAMP) as i32;
         ony[i] = ny.clamp(-CLAMP, CLAMP) as i32;
