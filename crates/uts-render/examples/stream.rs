@@ -15,6 +15,11 @@
 //!
 //! Both one-thread paths must leave identical frame buffers and counters
 //! (checked). The camera is `uts render`'s default for a packed file.
+//!
+//! With `UTS_STREAM_KERNEL_ONLY=1` it runs the kernel once (for callgrind
+//! or perf), then each kept block once and twice in a row (the second pass
+//! reads the block from cache: the difference is the cost of cold data),
+//! and counts how often consecutive triangles continue a strip.
 
 use std::time::Instant;
 
