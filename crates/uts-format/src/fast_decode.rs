@@ -2,7 +2,9 @@
 //! same bitstream as [`crate::profile_paper::decode`] and
 //! [`crate::profile_compact::decode`], decoded word-at-a-time with the
 //! per-vertex "inside the block box" checks replaced by one comparison of
-//! the decoded vertices' exact box with the stored box at the end.
+//! the decoded vertices' exact box with the stored box at the end. The
+//! paper decoder's kernels live in [`crate::fast_decode_paper`]; this file
+//! keeps the compact decoder and the helpers both share.
 //!
 //! Why this is the same acceptance rule: the checked decoders reject a block
 //! when a vertex lies outside the stored box or when the exact box of the
@@ -44,28 +46,28 @@ use crate::strip::{next_triangle, opposite};
 pub(crate) struct Fallback;
 
 /// Word-at-a-time LSB-first bit reader over a padded payload.
-struct WordBits<'a> {
+pub(crate) struct WordBits<'a> {
     buf: &'a [u8],
     pos: u64,
     len_bytes: usize,
 }
 
 /// Most bits a single [`WordBits::peek`] is guaranteed to hold.
-const PEEK_BITS: u32 = 57;
+pub(crate) const PEEK_BITS: u32 = 57;
 
 #[inline(always)]
-fn mask(width: u32) -> u64 {
+pub(crate) fn mask(width: u32) -> u64 {
     (1u64 << width) - 1
 }
 
 #[inline(always)]
-fn sext(v: u64, width: u32) -> i64 {
+pub(crate) fn sext(v: u64, width: u32) -> i64 {
     let s = 64 - width;
     ((v << s) as i64) >> s
 }
 
 impl<'a> WordBits<'a> {
-    fn new(buf: &'a [u8], len_bytes: usize) -> Result<WordBits<'a>, Fallback> {
+    pub(crate) fn new(buf: &'a [u8], len_bytes: usize) -> Result<WordBits<'a>, Fallback> {
         if buf.len() < len_bytes + PAD_BYTES {
             return Err(Fallback);
         }
@@ -78,7 +80,7 @@ impl<'a> WordBits<'a> {
 
     /// The next 64 bits from the current position (at least 57 valid).
     #[inline(always)]
-    fn peek(&self) -> u64 {
+    pub(crate) fn peek(&self) -> u64 {
         let byte = ((self.pos >> 3) as usize).min(self.len_bytes);
         let w = match self.buf.get(byte..byte + 8) {
             Some(s) => u64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]),
@@ -88,13 +90,13 @@ impl<'a> WordBits<'a> {
     }
 
     #[inline(always)]
-    fn skip(&mut self, bits: u32) {
+    pub(crate) fn skip(&mut self, bits: u32) {
         self.pos += bits as u64;
     }
 
     /// A field of `width <= 32` bits.
     #[inline(always)]
-    fn get(&mut self, width: u32) -> u64 {
+    pub(crate) fn get(&mut self, width: u32) -> u64 {
         let v = self.peek() & mask(width);
         self.skip(width);
         v
@@ -106,7 +108,10 @@ impl<'a> WordBits<'a> {
 /// on the (data-dependent) control bit: `[c, b, v]` and `a` for `BC`,
 /// `[a, c, v]` and `b` for `CA` ([`next_triangle`], [`opposite`]).
 #[inline(always)]
-fn shared_edge(cur: &LatticeTriangle, e: u64) -> (LatticePoint, LatticePoint, LatticePoint) {
+pub(crate) fn shared_edge(
+    cur: &LatticeTriangle,
+    e: u64,
+) -> (LatticePoint, LatticePoint, LatticePoint) {
     let m = (e as i32 & 1).wrapping_neg();
     let [a, b, c] = *cur;
     let sel = |x: LatticePoint, y: LatticePoint| [0, 1, 2].map(|k| x[k] ^ ((x[k] ^ y[k]) & m));
@@ -126,18 +131,18 @@ fn coord(v: i64) -> i32 {
 }
 
 #[inline(always)]
-fn point(v: [i64; 3]) -> LatticePoint {
+pub(crate) fn point(v: [i64; 3]) -> LatticePoint {
     [coord(v[0]), coord(v[1]), coord(v[2])]
 }
 
 /// Running exact box of a set of vertices.
-struct BoxAcc {
+pub(crate) struct BoxAcc {
     lo: [i32; 3],
     hi: [i32; 3],
 }
 
 impl BoxAcc {
-    fn new() -> BoxAcc {
+    pub(crate) fn new() -> BoxAcc {
         BoxAcc {
             lo: [i32::MAX; 3],
             hi: [i32::MIN; 3],
@@ -145,7 +150,7 @@ impl BoxAcc {
     }
 
     #[inline(always)]
-    fn add(&mut self, p: LatticePoint) -> LatticePoint {
+    pub(crate) fn add(&mut self, p: LatticePoint) -> LatticePoint {
         for k in 0..3 {
             self.lo[k] = self.lo[k].min(p[k]);
             self.hi[k] = self.hi[k].max(p[k]);
@@ -188,7 +193,7 @@ pub(crate) fn exact_box(tris: &[LatticeTriangle]) -> [[i32; 3]; 2] {
 /// exact box of the decoded triangles (`bases`: the box of corners 0 and 1
 /// of every strip's base triangle; every other vertex is corner 2 of some
 /// triangle); returns the payload bits used.
-fn finish(
+pub(crate) fn finish(
     r: &WordBits,
     out: &[LatticeTriangle],
     mut bases: BoxAcc,
@@ -213,7 +218,11 @@ fn finish(
 
 /// Reads `len - 1` of a strip header and checks it against what is left.
 #[inline(always)]
-fn strip_len(r: &mut WordBits, ctx: &BlockContext, left: usize) -> Result<usize, Fallback> {
+pub(crate) fn strip_len(
+    r: &mut WordBits,
+    ctx: &BlockContext,
+    left: usize,
+) -> Result<usize, Fallback> {
     let len = r.get(ctx.widths.strip) as usize + 1;
     if len > left {
         return Err(Fallback);
@@ -245,103 +254,9 @@ macro_rules! dispatch_width {
         }
     };
 }
+pub(crate) use dispatch_width;
 
-/// Fast decoder of a paper payload (format-spec §6); `out` is cleared.
-pub(crate) fn paper(
-    n_vertex: u32,
-    offset_bits: u32,
-    ctx: &BlockContext,
-    buf: &[u8],
-    len_bytes: usize,
-    out: &mut Vec<LatticeTriangle>,
-    stats: &mut BlockStats,
-) -> Result<u64, Fallback> {
-    if !(2..=31).contains(&offset_bits) || !(1..=31).contains(&n_vertex) {
-        return Err(Fallback);
-    }
-    let r = WordBits::new(buf, len_bytes)?;
-    dispatch_width!(
-        offset_bits,
-        paper_w,
-        n_vertex,
-        offset_bits,
-        ctx,
-        r,
-        out,
-        stats
-    )
-}
-
-/// [`paper`] with the component width `WO` known at compile time (0: use
-/// `wo_run`).
-#[inline(never)]
-fn paper_w<const WO: u32>(
-    n_vertex: u32,
-    wo_run: u32,
-    ctx: &BlockContext,
-    mut r: WordBits,
-    out: &mut Vec<LatticeTriangle>,
-    stats: &mut BlockStats,
-) -> Result<u64, Fallback> {
-    let wo = if WO == 0 { wo_run } else { WO };
-    let total = ctx.triangle_count as usize;
-    out.clear();
-    out.resize(total, [[0; 3]; 3]);
-    let rec = 1 + 3 * wo;
-    let sentinel = -(1i64 << (wo - 1));
-    let abs = |r: &mut WordBits| -> LatticePoint {
-        point([
-            r.get(n_vertex) as i64,
-            r.get(n_vertex) as i64,
-            r.get(n_vertex) as i64,
-        ])
-    };
-    let mut bases = BoxAcc::new();
-    let (mut done, mut escapes) = (0usize, 0u32);
-    while done < total {
-        let len = strip_len(&mut r, ctx, total - done)?;
-        stats.strips += 1;
-        let base = [abs(&mut r), abs(&mut r), abs(&mut r)];
-        bases.add(base[0]);
-        bases.add(base[1]);
-        let dst = &mut out[done..done + len];
-        done += len;
-        dst[0] = base;
-        let mut cur = base;
-        for slot in dst[1..].iter_mut() {
-            let (edge, d) = if rec <= PEEK_BITS {
-                let w = r.peek();
-                r.skip(rec);
-                (
-                    w & 1,
-                    [
-                        sext(w >> 1, wo),
-                        sext(w >> (1 + wo), wo),
-                        sext(w >> (1 + 2 * wo), wo),
-                    ],
-                )
-            } else {
-                let e = r.get(1);
-                (e, [0; 3].map(|_: i64| sext(r.get(wo), wo)))
-            };
-            let (t0, t1, _) = shared_edge(&cur, edge);
-            let v = if d[0] == sentinel {
-                if d[1] != 0 || d[2] != 0 {
-                    return Err(Fallback);
-                }
-                escapes += 1;
-                abs(&mut r)
-            } else {
-                point([0, 1, 2].map(|k| t0[k] as i64 + d[k]))
-            };
-            cur = [t0, t1, v];
-            *slot = cur;
-        }
-    }
-    stats.new_vertices += 2 * stats.strips + total as u32;
-    stats.escapes += escapes;
-    finish(&r, out, bases, ctx)
-}
+pub(crate) use crate::fast_decode_paper::paper;
 
 /// Fast decoder of a compact payload (format-spec §7); `out` is cleared,
 /// `list` is scratch for the block's vertex list.

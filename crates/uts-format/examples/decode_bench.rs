@@ -1,0 +1,76 @@
+//! Decode-only throughput of packed files, one thread: the command behind
+//! the before/after tables of `docs/format.md` ("Measured: decode
+//! throughput").
+//!
+//! ```text
+//! cargo run --release -p uts-format --example decode_bench -- REPS FILE.uts [FILE.uts ...]
+//! ```
+//!
+//! Each file is read into memory once, then decoded REPS times per API and
+//! the best time kept. Prints one JSON object per file: triangles, bytes,
+//! and per API the best seconds, triangles per second and decoded bytes per
+//! second (36 bytes per lattice triangle of a `DecodedBlock`). APIs: `iter`
+//! (the `BlockReader` iterator, one new `DecodedBlock` per block) and
+//! `next_into` (`BlockReader::next_into`, one reused `DecodedBlock`).
+//! Pin it to one core (`taskset -c 0`) for comparable numbers.
+
+use std::io::Cursor;
+use std::time::Instant;
+
+use uts_format::{BlockReader, DecodedBlock};
+
+/// Best time of `reps` runs of `f`, and its last result.
+fn best<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+    let mut best_s = f64::INFINITY;
+    let mut last = None;
+    for _ in 0..reps {
+        let t = Instant::now();
+        let v = f();
+        best_s = best_s.min(t.elapsed().as_secs_f64());
+        last = Some(v);
+    }
+    (best_s, last.expect("reps >= 1"))
+}
+
+fn main() {
+    let a: Vec<String> = std::env::args().collect();
+    if a.len() < 3 {
+        eprintln!("usage: decode_bench REPS FILE.uts [FILE.uts ...]");
+        std::process::exit(2);
+    }
+    let reps: usize = a[1].parse().expect("REPS");
+    for path in &a[2..] {
+        let bytes = std::fs::read(path).expect("readable file");
+        let (iter_s, n_iter) = best(reps, || {
+            let mut n = 0usize;
+            for b in BlockReader::open(Cursor::new(&bytes)).expect("opens") {
+                n += b.expect("decodes").triangles.len();
+            }
+            n
+        });
+        let mut block = DecodedBlock::empty();
+        let (into_s, n_into) = best(reps, || {
+            let mut n = 0usize;
+            let mut r = BlockReader::open(Cursor::new(&bytes)).expect("opens");
+            while r.next_into(&mut block).expect("decodes") {
+                n += block.triangles.len();
+            }
+            n
+        });
+        assert_eq!(n_iter, n_into);
+        let t = n_into as f64;
+        let api = |s: f64| {
+            format!(
+                "{{\"s\": {s:.5}, \"tri_per_s\": {:.4e}, \"bytes_per_s\": {:.4e}}}",
+                t / s,
+                36.0 * t / s
+            )
+        };
+        println!(
+            "{{\"file\": \"{path}\", \"triangles\": {n_into}, \"bytes\": {}, \"iter\": {}, \"next_into\": {}}}",
+            bytes.len(),
+            api(iter_s),
+            api(into_s)
+        );
+    }
+}
