@@ -300,7 +300,8 @@ mod tests {
         /// widths 2..=12 (both sides of the AVX2 kernel's limit of 10),
         /// coordinate widths 1..=31, strips up to 200 triangles, on encoded
         /// blocks and on the same blocks with bits flipped in the record
-        /// header's box or anywhere in the payload, or with a byte appended.
+        /// header's box or anywhere in the payload, with a byte appended or
+        /// with the payload cut short.
         #[test]
         fn every_paper_kernel_agrees_with_the_checked_decoder(
             n_vertex in 1u32..=31,
@@ -312,6 +313,7 @@ mod tests {
                 1..6),
             flips in proptest::collection::vec(any::<u32>(), 0..4),
             extra in proptest::option::weighted(0.2, prop_oneof![Just(0u8), any::<u8>()]),
+            cut in proptest::option::weighted(0.2, 1usize..4),
         ) {
             let h = header(n_vertex, offset_bits);
             // Scale the offsets so that most fit the width and some escape.
@@ -337,6 +339,10 @@ mod tests {
             prop_assume!(rec.len() - BLOCK_HEADER_BYTES == rh.payload_bytes as usize);
             // A trailing byte (zero or not) after the padding must be refused.
             rec.extend(extra);
+            // So must a payload cut short (the records run past its end).
+            if let Some(k) = cut {
+                rec.truncate((rec.len() - k).max(BLOCK_HEADER_BYTES + 1));
+            }
             let payload = &rec[BLOCK_HEADER_BYTES..];
             let ctx = BlockContext {
                 triangle_count: rh.triangle_count,
@@ -344,7 +350,7 @@ mod tests {
                 widths: rh.widths,
             };
             let (checked, _) = decode_both(&h, &ctx, payload);
-            if n == 0 && extra.is_none() {
+            if n == 0 && extra.is_none() && cut.is_none() {
                 prop_assert!(checked.is_some(), "an encoded block decodes");
             }
             let buf = padded(payload.to_vec());

@@ -10,10 +10,13 @@
 //!   four lanes and split by one per-lane left shift and one per-lane
 //!   arithmetic right shift into `[dx, dy, dz, -e]` (the control bit as an
 //!   all-ones or all-zero lane).
-//! - The strip recurrence ([`crate::strip::next_triangle`]) is two byte
-//!   blends selected by the control lane and one add: the new triangle is
-//!   `[t0, t1, t0 + d]` with `(t0, t1) = (c, b)` for `e = 0` and `(a, c)`
-//!   for `e = 1`.
+//! - The strip recurrence ([`crate::strip::next_triangle`]): the new
+//!   triangle is `[t0, t1, t0 + d]` with `(t0, t1) = (c, b)` for `e = 0` and
+//!   `(a, c)` for `e = 1`. Until a strip's first escape, `t0` is updated by
+//!   one masked add (`t0 += d_prev` for `e = 0`, where `d_prev` is the last
+//!   offset, since `c = t0_prev + d_prev`) and `t1` by one blend; after an
+//!   escape (rare; checked per record on the scalar word), the rest of the
+//!   strip uses two blends, since an escaped vertex is no offset.
 //! - Coordinates wrap in `i32`. This accepts the same blocks as the `i64`
 //!   checked decoder: while every earlier vertex lies inside the block box
 //!   (so in `0 ..= i32::MAX`), `t0 + d` with `|d| <= 2^9` is exact or wraps to
@@ -25,7 +28,9 @@
 //!   offsets 0, 12 and 24; the fourth lane of the last store lands on the
 //!   first coordinate of the next triangle, which is written afterwards, or,
 //!   for the block's last triangle, in one element of spare capacity that
-//!   the kernel reserves.
+//!   the kernel reserves. The triangles go into the output vector's
+//!   reserved capacity (no zero fill), and its length is set once all of
+//!   them are written.
 //! - Every load is proved in bounds before the loop that makes it: a strip's
 //!   header and base triangle are checked against the payload length, then
 //!   all its records at once (`(len - 1) (1 + 3 w)` bits), and again after an
@@ -102,10 +107,11 @@ pub(crate) unsafe fn paper(
         return Err(Fallback);
     }
     let total = ctx.triangle_count as usize;
-    // Every element is overwritten; one element of spare capacity takes the
-    // last store's overhang.
-    out.resize(total, [[0; 3]; 3]);
-    out.reserve(1);
+    // Written through a raw pointer; the length is set once every triangle
+    // has been written. One element of spare capacity takes the last
+    // store's overhang.
+    out.clear();
+    out.reserve(total + 1);
     let dst0 = out.as_mut_ptr().cast::<u8>();
     let src = buf.as_ptr();
     let len_bits = len_bytes as u64 * 8;
@@ -121,7 +127,7 @@ pub(crate) unsafe fn paper(
         31,
     );
     let sra = _mm_setr_epi32((32 - wo) as i32, (32 - wo) as i32, (32 - wo) as i32, 31);
-    // The escape code S = -2^(w-1) in the dx field, and the dy, dz fields.
+    // The escape code in the dx field of a record, and its dy, dz fields.
     let dx_field = mask(wo) << 1;
     let dx_escape = 1u64 << wo;
     let dyz_fields = mask(2 * wo) << (1 + wo);
@@ -133,33 +139,66 @@ pub(crate) unsafe fn paper(
         if pos + head_bits > len_bits {
             return Err(Fallback);
         }
-        // SAFETY (every load and absolute below): the position is at most
-        // `len_bits`, checked before, so the 8 bytes read end at most at
-        // `len_bytes + PAD_BYTES <= buf.len()`.
+        // SAFETY (the loads of the header and base): `pos + head_bits <=
+        // len_bits`, so every 8 bytes read end at most at `len_bytes +
+        // PAD_BYTES <= buf.len()`.
         let len = (load(src, pos) & mask(w_strip)) as usize + 1;
         pos += w_strip as u64;
         if len > total - done {
             return Err(Fallback);
         }
-        let mut a = vec(absolute(src, pos, n));
-        let mut b = vec(absolute(src, pos + abs_bits, n));
+        let a = vec(absolute(src, pos, n));
+        let b = vec(absolute(src, pos + abs_bits, n));
         let mut c = vec(absolute(src, pos + 2 * abs_bits, n));
         pos += 3 * abs_bits;
         lo = _mm_min_epi32(lo, _mm_min_epi32(a, _mm_min_epi32(b, c)));
         hi = _mm_max_epi32(hi, _mm_max_epi32(a, _mm_max_epi32(b, c)));
-        // SAFETY (every store below): triangle `done + i`, `i < len`, of
-        // `out` (`done + len <= total`); the overhang of the last one lies
-        // in the reserved spare element.
+        // SAFETY (every store of the strip): triangles `done .. done + len`
+        // of the `total + 1` reserved (`done + len <= total`), three 16-byte
+        // stores at byte 0, 12 and 24 of a triangle, so the last one ends 4
+        // bytes into the next element.
         let mut p = dst0.add(36 * done);
         _mm_storeu_si128(p.cast(), a);
         _mm_storeu_si128(p.add(12).cast(), b);
         _mm_storeu_si128(p.add(24).cast(), c);
-        if pos + (len as u64 - 1) * rec > len_bits {
+        p = p.add(36);
+        let end = dst0.add(36 * (done + len));
+        // The bit after the strip's last record, without escapes.
+        let mut records_end = pos + (len as u64 - 1) * rec;
+        if records_end > len_bits {
             return Err(Fallback);
         }
-        let end = p.add(36 * len);
-        p = p.add(36);
+        // Records up to the first escape (usually all of them). Here `t0`
+        // of the next triangle is `t0 + d` of this one for e = 0 (its new
+        // vertex) and `t0` for e = 1: one masked add instead of a blend
+        // (`dprev`: the last offset, first `c - a`).
+        let (mut t0, mut t1, mut dprev) = (a, b, _mm_sub_epi32(c, a));
         while p < end {
+            // SAFETY: `pos < records_end <= len_bits` (checked above).
+            let w = load(src, pos);
+            if w & dx_field == dx_escape {
+                break;
+            }
+            pos += rec;
+            let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
+            let e = _mm_shuffle_epi32::<0xFF>(f);
+            t0 = _mm_add_epi32(t0, _mm_andnot_si128(e, dprev));
+            t1 = _mm_blendv_epi8(t1, c, e);
+            c = _mm_add_epi32(t0, f);
+            dprev = f;
+            lo = _mm_min_epi32(lo, c);
+            hi = _mm_max_epi32(hi, c);
+            _mm_storeu_si128(p.cast(), t0);
+            _mm_storeu_si128(p.add(12).cast(), t1);
+            _mm_storeu_si128(p.add(24).cast(), c);
+            p = p.add(36);
+        }
+        // Rare: an escape; the rest of the strip record by record, with
+        // blends (an escape vertex is no offset from `t0`).
+        let (mut a, mut b) = (t0, t1);
+        while p < end {
+            // SAFETY: `pos < records_end <= len_bits` (`records_end` grows
+            // by the absolute vertex of each escape, checked).
             let w = load(src, pos);
             pos += rec;
             let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
@@ -171,10 +210,11 @@ pub(crate) unsafe fn paper(
                 if w & dyz_fields != 0 {
                     return Err(Fallback);
                 }
-                let after = (end.offset_from(p) / 36 - 1) as u64;
-                if pos + abs_bits + after * rec > len_bits {
+                records_end += abs_bits;
+                if records_end > len_bits {
                     return Err(Fallback);
                 }
+                // SAFETY: `pos + abs_bits <= records_end <= len_bits`.
                 v = vec(absolute(src, pos, n));
                 pos += abs_bits;
                 escapes += 1;
@@ -190,8 +230,9 @@ pub(crate) unsafe fn paper(
         done += len;
         strips += 1;
     }
-    // Padding: fewer than 8 bits left, all zero (`pos <= len_bits` here).
-    let rest = len_bits - pos;
+    // Padding: fewer than 8 bits left, all zero (`pos <= len_bits` holds
+    // here; checked once more for free).
+    let rest = len_bits.checked_sub(pos).ok_or(Fallback)?;
     if rest >= 8 || load(src, pos) & mask(rest as u32) != 0 {
         return Err(Fallback);
     }
@@ -203,6 +244,9 @@ pub(crate) unsafe fn paper(
     {
         return Err(Fallback);
     }
+    // SAFETY: every triangle `0 .. total` was written (the strips cover
+    // them, `done == total`), and the capacity is at least `total + 1`.
+    out.set_len(total);
     stats.strips += strips;
     stats.new_vertices += 2 * strips + total as u32;
     stats.escapes += escapes;
