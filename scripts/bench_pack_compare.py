@@ -45,6 +45,7 @@ def main():
         pts, faces = read_ply(mesh)
         rows = []
         for c in uts_cases(mesh, a.lmax, a.m, a.reps):
+            results["paper_kernel"] = c.get("paper_kernel", "?")
             rows.append({"codec": f"uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
                          "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
                          "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
@@ -61,14 +62,17 @@ def main():
         rows.append(meshopt(pts, faces, 16, a.reps))
         base = next(r for r in rows if r["codec"] == "draco 14-bit")
         print(f"\n{os.path.basename(mesh)}: {len(faces)} triangles, Lmax {a.lmax} m, dl {a.lmax / a.m:.3e} m")
-        print(f"{'codec':<28} {'bits/tri':>9} {'max err m':>10} {'decode Mtri/s':>14} {'x draco14':>10}")
+        print(f"{'codec':<34} {'bits/tri':>9} {'max err m':>10} {'decode Mtri/s':>14} {'GB/s out':>9} {'x draco14':>10}")
         for r in rows:
             r["decode_vs_draco14"] = r["decode_tri_per_s"] / base["decode_tri_per_s"]
-            print(f"{r['codec']:<28} {r['bits_per_triangle']:>9.3f} {r['max_error_m']:>10.3e} "
-                  f"{r['decode_tri_per_s'] / 1e6:>14.2f} {r['decode_vs_draco14']:>10.2f}")
+            # Decoded bytes per second: uts lattice triangles (36 bytes each);
+            # the indexed codecs' outputs are not comparable, so not shown.
+            gbs = f"{r['decode_bytes_per_s'] / 1e9:>9.2f}" if "decode_bytes_per_s" in r else f"{'-':>9}"
+            print(f"{r['codec']:<34} {r['bits_per_triangle']:>9.3f} {r['max_error_m']:>10.3e} "
+                  f"{r['decode_tri_per_s'] / 1e6:>14.2f} {gbs} {r['decode_vs_draco14']:>10.2f}")
         results["runs"].append({"mesh": os.path.basename(mesh), "triangles": int(len(faces)), "lmax_m": a.lmax,
                                 "m": a.m, "rows": rows})
-    print(f"\nmachine: {results['machine']}")
+    print(f"\nmachine: {results['machine']}; uts paper decode kernel: {results.get('paper_kernel', '?')}")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)

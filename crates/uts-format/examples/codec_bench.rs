@@ -132,7 +132,8 @@ fn main() {
             measure_decoded_error(&mesh, &header.expect("packed").lattice, &tris).expect("exact");
         let t = count as f64;
         println!(
-            "{{\"case\": \"{name}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"decode_into_s\": {:.4}, \"decode_into_tri_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
+            "{{\"case\": \"{name}\", \"paper_kernel\": \"{}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"decode_into_s\": {:.4}, \"decode_into_tri_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
+            uts_format::decoder::paper_kernel_name(),
             bytes.len(),
             bytes.len() as f64 * 8.0 / t,
             enc_s,

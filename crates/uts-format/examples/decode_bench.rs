@@ -12,7 +12,10 @@
 //! second (36 bytes per lattice triangle of a `DecodedBlock`). APIs: `iter`
 //! (the `BlockReader` iterator, one new `DecodedBlock` per block) and
 //! `next_into` (`BlockReader::next_into`, one reused `DecodedBlock`).
-//! Pin it to one core (`taskset -c 0`) for comparable numbers.
+//! `paper_kernel` names the paper decoder's kernel
+//! (`uts_format::decoder::paper_kernel_name`; `UTS_DECODE_KERNEL=portable`
+//! forces the portable one). Pin it to one core (`taskset -c 0`) for
+//! comparable numbers.
 
 use std::io::Cursor;
 use std::time::Instant;
@@ -67,7 +70,8 @@ fn main() {
             )
         };
         println!(
-            "{{\"file\": \"{path}\", \"triangles\": {n_into}, \"bytes\": {}, \"iter\": {}, \"next_into\": {}}}",
+            "{{\"file\": \"{path}\", \"paper_kernel\": \"{}\", \"triangles\": {n_into}, \"bytes\": {}, \"iter\": {}, \"next_into\": {}}}",
+            uts_format::decoder::paper_kernel_name(),
             bytes.len(),
             api(iter_s),
             api(into_s)

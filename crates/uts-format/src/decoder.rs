@@ -154,6 +154,19 @@ pub(crate) fn read_block_after_tag_into<R: Read>(
     decode_block_into(header, &parsed, &rh, scratch, index, offset, out)
 }
 
+/// Which kernel decodes paper payloads in this process: `"avx2"` (x86-64
+/// with AVX2 and BMI2, detected at run time, for component widths up to
+/// 10 bits; wider ones use the portable kernel) or `"portable"` (any other
+/// CPU, or `UTS_DECODE_KERNEL=portable` in the environment). Both decode
+/// the same triangles and accept the same files; for benchmark reports.
+pub fn paper_kernel_name() -> &'static str {
+    match crate::fast_decode_paper::kernel() {
+        crate::fast_decode_paper::Kernel::Portable => "portable",
+        #[cfg(target_arch = "x86_64")]
+        crate::fast_decode_paper::Kernel::Avx2 => "avx2",
+    }
+}
+
 /// Sequential block decoder over any reader.
 pub struct BlockReader<R: Read> {
     src: Source<R>,
