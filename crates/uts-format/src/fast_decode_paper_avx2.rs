@@ -99,6 +99,28 @@ pub(crate) unsafe fn paper(
     out: &mut Vec<LatticeTriangle>,
     stats: &mut BlockStats,
 ) -> Result<u64, Fallback> {
+    // Records per 64-bit load (57 valid bits): 3 for w <= 6, 2 for w <= 9.
+    match 1 + 3 * wo {
+        0..=19 => paper_k::<3>(n, wo, ctx, buf, len_bytes, out, stats),
+        20..=28 => paper_k::<2>(n, wo, ctx, buf, len_bytes, out, stats),
+        _ => paper_k::<1>(n, wo, ctx, buf, len_bytes, out, stats),
+    }
+}
+
+/// [`paper`] reading `K` records per load.
+///
+/// # Safety
+/// As [`paper`]; `K (1 + 3 wo) <= 57`.
+#[target_feature(enable = "avx2,bmi1,bmi2")]
+unsafe fn paper_k<const K: u32>(
+    n: u32,
+    wo: u32,
+    ctx: &BlockContext,
+    buf: &[u8],
+    len_bytes: usize,
+    out: &mut Vec<LatticeTriangle>,
+    stats: &mut BlockStats,
+) -> Result<u64, Fallback> {
     if !(2..=MAX_OFFSET_BITS).contains(&wo)
         || !(1..=31).contains(&n)
         || ctx.widths.strip > 16
@@ -173,25 +195,29 @@ pub(crate) unsafe fn paper(
         // vertex) and `t0` for e = 1: one masked add instead of a blend
         // (`dprev`: the last offset, first `c - a`).
         let (mut t0, mut t1, mut dprev) = (a, b, _mm_sub_epi32(c, a));
-        while p < end {
+        'fast: while p < end {
             // SAFETY: `pos < records_end <= len_bits` (checked above).
-            let w = load(src, pos);
-            if w & dx_field == dx_escape {
-                break;
+            // One load holds `K` whole records (`K (1 + 3 w) <= 57`).
+            let mut w = load(src, pos);
+            for _ in 0..K {
+                if p >= end || w & dx_field == dx_escape {
+                    break 'fast;
+                }
+                pos += rec;
+                let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
+                let e = _mm_shuffle_epi32::<0xFF>(f);
+                t0 = _mm_add_epi32(t0, _mm_andnot_si128(e, dprev));
+                t1 = _mm_blendv_epi8(t1, c, e);
+                c = _mm_add_epi32(t0, f);
+                dprev = f;
+                lo = _mm_min_epi32(lo, c);
+                hi = _mm_max_epi32(hi, c);
+                _mm_storeu_si128(p.cast(), t0);
+                _mm_storeu_si128(p.add(12).cast(), t1);
+                _mm_storeu_si128(p.add(24).cast(), c);
+                p = p.add(36);
+                w >>= rec;
             }
-            pos += rec;
-            let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
-            let e = _mm_shuffle_epi32::<0xFF>(f);
-            t0 = _mm_add_epi32(t0, _mm_andnot_si128(e, dprev));
-            t1 = _mm_blendv_epi8(t1, c, e);
-            c = _mm_add_epi32(t0, f);
-            dprev = f;
-            lo = _mm_min_epi32(lo, c);
-            hi = _mm_max_epi32(hi, c);
-            _mm_storeu_si128(p.cast(), t0);
-            _mm_storeu_si128(p.add(12).cast(), t1);
-            _mm_storeu_si128(p.add(24).cast(), c);
-            p = p.add(36);
         }
         // Rare: an escape; the rest of the strip record by record, with
         // blends (an escape vertex is no offset from `t0`).
