@@ -5,8 +5,10 @@
 //! [`crate::fast_decode_paper::paper_portable`] (the property tests in
 //! `fast_decode_paper` compare all three decoders), computed differently:
 //!
-//! - A vertex is one 128-bit vector `[x, y, z, junk]` of `i32`. A record's
-//!   low 32 bits (`1 + 3 w <= 31` bits for `w <= 10`) are broadcast to the
+//! - A vertex is one 128-bit vector `[x, y, z, junk]` of `i32`. One 64-bit
+//!   load holds `K` whole records (`K (1 + 3 w) <= 57`: three for `w <= 6`,
+//!   two for `w <= 9`, else one; [`paper`] picks the `K` of the width). A
+//!   record's low 32 bits (`1 + 3 w <= 31` bits for `w <= 10`) are broadcast to the
 //!   four lanes and split by one per-lane left shift and one per-lane
 //!   arithmetic right shift into `[dx, dy, dz, -e]` (the control bit as an
 //!   all-ones or all-zero lane).
