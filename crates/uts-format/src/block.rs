@@ -19,7 +19,7 @@ use crate::header::{Header, Profile};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::normal_cone::{cone_of, NormalCone};
 use crate::strip::LatticeStrip;
-use crate::{fast_decode, profile_compact, profile_paper};
+use crate::{fast_decode, profile_compact, profile_compact2, profile_paper};
 
 /// Format constant: most triangles one block may hold.
 pub const MAX_BLOCK_TRIANGLES: u32 = 65535;
@@ -31,6 +31,10 @@ pub const TAG_BLOCK: u8 = b'B';
 pub const TAG_END: u8 = b'E';
 /// Format constant: widest explicit vertex index of the compact profile.
 pub const MAX_INDEX_BITS: u32 = 18;
+/// Format constant: block kind (record byte 1) of a strip payload (§6, §7).
+pub const KIND_STRIPS: u8 = 0;
+/// Format constant: block kind of a traversal payload (profile compact2, §8).
+pub const KIND_TRAVERSAL: u8 = 1;
 
 /// The per-block bit widths (block header bytes 40..44).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -164,6 +168,8 @@ pub(crate) struct RecordHeader {
     pub cos_q: i16,
     pub widths: BlockWidths,
     pub crc: u32,
+    /// Record byte 1: [`KIND_STRIPS`] or [`KIND_TRAVERSAL`].
+    pub kind: u8,
 }
 
 fn i32_at(b: &[u8], o: usize) -> i32 {
@@ -175,13 +181,14 @@ fn i16_at(b: &[u8], o: usize) -> i16 {
 
 /// Upper bound on the payload bits of a block (decoders reject larger
 /// `payload_bytes` before reading, so memory stays bounded by the header).
-pub(crate) fn max_payload_bits(h: &Header, triangles: u32, w: &BlockWidths) -> u64 {
+pub(crate) fn max_payload_bits(h: &Header, kind: u8, triangles: u32, w: &BlockWidths) -> u64 {
     let n = h.n_vertex as u64;
-    let per = match h.profile {
-        Profile::Paper => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
-        Profile::Compact => {
-            w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64)
+    let per = match (h.profile, kind) {
+        (Profile::Paper, _) => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
+        (_, KIND_TRAVERSAL) => {
+            4 * (6 + w.strip as u64 + 3 * w.resid as u64 + 3 * w.base as u64) + 9 * w.base as u64
         }
+        _ => w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64),
     };
     triangles as u64 * per
 }
@@ -204,8 +211,18 @@ impl RecordHeader {
                 expected,
             }
         };
-        if b[1] != 0 {
-            return Err(bad("reserved", 1, b[1].to_string(), "0".into()));
+        let kind = b[1];
+        let kinds_ok = match h.profile {
+            Profile::Compact2 => kind == KIND_STRIPS || kind == KIND_TRAVERSAL,
+            _ => kind == KIND_STRIPS,
+        };
+        if !kinds_ok {
+            return Err(bad(
+                "kind",
+                1,
+                kind.to_string(),
+                "0 (strips); 1 (traversal) only in profile compact2".into(),
+            ));
         }
         let triangle_count = u16::from_le_bytes([b[2], b[3]]) as u32;
         if triangle_count == 0 || triangle_count > h.max_block_triangles {
@@ -272,7 +289,7 @@ impl RecordHeader {
                     ));
                 }
             }
-            Profile::Compact => {
+            Profile::Compact | Profile::Compact2 => {
                 let extent = (0..3)
                     .map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64)
                     .max()
@@ -294,6 +311,14 @@ impl RecordHeader {
                         "2..=31".into(),
                     ));
                 }
+                if kind == KIND_TRAVERSAL && widths.index != 0 {
+                    return Err(bad(
+                        "w_index",
+                        43,
+                        widths.index.to_string(),
+                        "0 in a traversal block".into(),
+                    ));
+                }
                 if widths.index > MAX_INDEX_BITS {
                     return Err(bad(
                         "w_index",
@@ -304,7 +329,7 @@ impl RecordHeader {
                 }
             }
         }
-        let bound = max_payload_bits(h, triangle_count, &widths).div_ceil(8);
+        let bound = max_payload_bits(h, kind, triangle_count, &widths).div_ceil(8);
         if payload_bytes as u64 > bound || payload_bytes == 0 {
             return Err(bad(
                 "payload_bytes",
@@ -322,6 +347,7 @@ impl RecordHeader {
             cos_q,
             widths,
             crc,
+            kind,
         })
     }
 }
@@ -365,9 +391,28 @@ pub fn encode_block(
         strips: strips.len() as u32,
         ..BlockStats::default()
     };
+    let mut kind = KIND_STRIPS;
     let (payload, bits) = match h.profile {
         Profile::Paper => profile_paper::encode(h, strips, &widths, &mut stats),
         Profile::Compact => profile_compact::encode(strips, bbox, &mut widths, &mut stats),
+        Profile::Compact2 => {
+            // The traversal when it covers the block and is smaller, else
+            // the strip payload.
+            let (mut sw, mut ss) = (widths, stats);
+            let strips_payload = profile_compact::encode(strips, bbox, &mut sw, &mut ss);
+            let (mut tw, mut ts) = (widths, stats);
+            match profile_compact2::encode(strips, bbox, &mut tw, &mut ts) {
+                Some((p, bits, _)) if bits <= strips_payload.1 => {
+                    kind = KIND_TRAVERSAL;
+                    (widths, stats) = (tw, ts);
+                    (p, bits)
+                }
+                _ => {
+                    (widths, stats) = (sw, ss);
+                    strips_payload
+                }
+            }
+        }
     };
     stats.widths = widths;
     stats.payload_bits = bits;
@@ -376,7 +421,7 @@ pub fn encode_block(
     let (axis_q, cos_q) = cone_of(&triangles);
     let mut out = Vec::with_capacity(BLOCK_HEADER_BYTES + payload.len());
     out.push(TAG_BLOCK);
-    out.push(0);
+    out.push(kind);
     out.extend_from_slice(&(count as u16).to_le_bytes());
     out.extend_from_slice(&(payload.len() as u32).to_le_bytes());
     for corner in bbox {
@@ -411,6 +456,8 @@ pub(crate) struct DecodeScratch {
     pub payload: Vec<u8>,
     /// The compact profile's vertex list.
     pub list: Vec<LatticePoint>,
+    /// The traversal decoder's vertices and loops.
+    pub traversal: profile_compact2::Scratch,
 }
 
 impl DecodedBlock {
@@ -474,8 +521,8 @@ pub(crate) fn decode_block_into(
         record_bytes: (BLOCK_HEADER_BYTES + len) as u32,
         ..BlockStats::default()
     };
-    let fast = match h.profile {
-        Profile::Paper => fast_decode::paper(
+    let fast = match (h.profile, rh.kind) {
+        (Profile::Paper, _) => fast_decode::paper(
             h.n_vertex,
             h.paper_offset_bits,
             &ctx,
@@ -484,7 +531,8 @@ pub(crate) fn decode_block_into(
             &mut out.triangles,
             &mut stats,
         ),
-        Profile::Compact => fast_decode::compact(
+        (_, KIND_TRAVERSAL) => Err(fast_decode::Fallback),
+        _ => fast_decode::compact(
             &ctx,
             &scratch.payload,
             len,
@@ -497,7 +545,17 @@ pub(crate) fn decode_block_into(
         Ok(bits) => stats.payload_bits = bits,
         Err(_) => {
             out.triangles.clear();
-            stats = checked_payload(h, &ctx, &scratch.payload, len, index, offset, out)?;
+            stats = checked_payload(
+                h,
+                rh.kind,
+                &ctx,
+                &scratch.payload,
+                len,
+                index,
+                offset,
+                out,
+                &mut scratch.traversal,
+            )?;
         }
     }
     out.index = index;
@@ -509,14 +567,17 @@ pub(crate) fn decode_block_into(
 
 /// The checked decoder of one payload (`buf` padded, `len` payload bytes):
 /// every "must" tested where it applies, with the failing field and bit.
+#[allow(clippy::too_many_arguments)]
 fn checked_payload(
     h: &Header,
+    kind: u8,
     ctx: &BlockContext,
     buf: &[u8],
     len: usize,
     index: u32,
     offset: u64,
     out: &mut DecodedBlock,
+    traversal: &mut profile_compact2::Scratch,
 ) -> Result<BlockStats, FormatError> {
     let mut r = BitReader::new(buf, len);
     let triangles = &mut out.triangles;
@@ -535,9 +596,12 @@ fn checked_payload(
         value: e.value,
         expected: format!("{} (payload bit {})", e.expected, e.bit),
     };
-    match h.profile {
-        Profile::Paper => profile_paper::decode(h, ctx, &mut r, triangles, &mut stats),
-        Profile::Compact => profile_compact::decode(ctx, &mut r, triangles, &mut stats),
+    match (h.profile, kind) {
+        (Profile::Paper, _) => profile_paper::decode(h, ctx, &mut r, triangles, &mut stats),
+        (_, KIND_TRAVERSAL) => {
+            profile_compact2::decode(ctx, &mut r, triangles, &mut stats, traversal)
+        }
+        _ => profile_compact::decode(ctx, &mut r, triangles, &mut stats),
     }
     .map_err(place)?;
     stats.payload_bits = r.position();
@@ -583,9 +647,19 @@ pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (De
     let len = payload.len();
     let buf = padded(payload.to_vec());
     let mut out = DecodedBlock::empty();
-    let checked = checked_payload(h, ctx, &buf, len, 0, 0, &mut out)
-        .ok()
-        .map(|s| (out.triangles.clone(), s));
+    let checked = checked_payload(
+        h,
+        KIND_STRIPS,
+        ctx,
+        &buf,
+        len,
+        0,
+        0,
+        &mut out,
+        &mut Default::default(),
+    )
+    .ok()
+    .map(|s| (out.triangles.clone(), s));
     let mut tris = Vec::new();
     let mut list = Vec::new();
     let mut stats = BlockStats {
@@ -604,7 +678,7 @@ pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (De
             &mut tris,
             &mut stats,
         ),
-        Profile::Compact => fast_decode::compact(ctx, &buf, len, &mut tris, &mut list, &mut stats),
+        _ => fast_decode::compact(ctx, &buf, len, &mut tris, &mut list, &mut stats),
     }
     .ok()
     .map(|bits| {

@@ -488,7 +488,7 @@ mod tests {
             n_vertex,
             paper_offset_bits: match profile {
                 Profile::Paper => offset_bits,
-                Profile::Compact => 0,
+                Profile::Compact | Profile::Compact2 => 0,
             },
             max_block_triangles: 1024,
             lmax_m: 0.025,

@@ -15,8 +15,11 @@ use crate::lattice::Lattice;
 
 /// Format constant: the four magic bytes at byte 0.
 pub const MAGIC: [u8; 4] = *b"UTSF";
-/// Format constant: the version this crate writes and reads.
-pub const VERSION: u16 = 1;
+/// Format constant: the newest version this crate writes and reads.
+/// Version 2 adds profile 2 (`compact2`); a file carries the lowest
+/// version that has its profile, so paper and compact files are version 1
+/// and unchanged.
+pub const VERSION: u16 = 2;
 /// Format constant: size of the file header in bytes.
 pub const HEADER_BYTES: usize = 128;
 /// Format constant: widest lattice coordinate, bits (`n_vertex <= 31`).
@@ -31,8 +34,13 @@ pub enum Profile {
     /// control bit + a signed offset from a shared vertex).
     Paper,
     /// The project's own: vertex reuse inside a block, parallelogram
-    /// prediction, per-block widths.
+    /// prediction, per-block widths (format version 1).
     Compact,
+    /// Version 2: every vertex of a block sent once through an
+    /// Edgebreaker-style traversal (about two bits of connectivity per
+    /// triangle), parallelogram prediction, per-block widths; blocks the
+    /// traversal cannot cover fall back to the compact strip payload.
+    Compact2,
 }
 
 impl Profile {
@@ -41,6 +49,16 @@ impl Profile {
         match self {
             Profile::Paper => 0,
             Profile::Compact => 1,
+            Profile::Compact2 => 2,
+        }
+    }
+
+    /// The format version a file of this profile carries (the lowest that
+    /// has the profile).
+    pub fn version(self) -> u16 {
+        match self {
+            Profile::Paper | Profile::Compact => 1,
+            Profile::Compact2 => 2,
         }
     }
 
@@ -49,6 +67,7 @@ impl Profile {
         match self {
             Profile::Paper => "paper",
             Profile::Compact => "compact",
+            Profile::Compact2 => "compact2",
         }
     }
 }
@@ -129,7 +148,7 @@ impl Header {
     pub fn to_bytes(&self) -> [u8; HEADER_BYTES] {
         let mut b = [0u8; HEADER_BYTES];
         b[0..4].copy_from_slice(&MAGIC);
-        b[4..6].copy_from_slice(&VERSION.to_le_bytes());
+        b[4..6].copy_from_slice(&self.profile.version().to_le_bytes());
         b[6] = self.profile.code();
         b[7] = match self.transport {
             Transport::Raw => 0,
@@ -166,7 +185,7 @@ impl Header {
             return Err(FormatError::BadMagic { found: magic });
         }
         let version = u16::from_le_bytes([b[4], b[5]]);
-        if version != VERSION {
+        if version == 0 || version > VERSION {
             return Err(FormatError::UnsupportedVersion {
                 found: version,
                 supported: VERSION,
@@ -186,8 +205,24 @@ impl Header {
         let profile = match b[6] {
             0 => Profile::Paper,
             1 => Profile::Compact,
-            p => return Err(bad("profile", 6, p, "0 (paper) or 1 (compact)")),
+            2 => Profile::Compact2,
+            p => {
+                return Err(bad(
+                    "profile",
+                    6,
+                    p,
+                    "0 (paper), 1 (compact) or 2 (compact2)",
+                ))
+            }
         };
+        if version != profile.version() {
+            return Err(bad(
+                "version",
+                4,
+                version,
+                "1 for profiles 0 and 1, 2 for profile 2",
+            ));
+        }
         let transport = match b[7] {
             0 => Transport::Raw,
             1 => Transport::Zstd,
@@ -207,12 +242,12 @@ impl Header {
                     "2..=16 for the paper profile",
                 ))
             }
-            Profile::Compact if paper_offset_bits != 0 => {
+            Profile::Compact | Profile::Compact2 if paper_offset_bits != 0 => {
                 return Err(bad(
                     "paper_offset_bits",
                     9,
                     paper_offset_bits,
-                    "0 for the compact profile",
+                    "0 for the compact profiles",
                 ))
             }
             _ => {}

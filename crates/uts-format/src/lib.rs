@@ -34,6 +34,7 @@ pub mod lattice;
 pub mod normal_cone;
 pub mod pack;
 pub mod profile_compact;
+pub mod profile_compact2;
 pub mod profile_paper;
 pub mod strip;
 pub mod trailer;

@@ -167,7 +167,7 @@ pub fn pack_mesh<W: Write>(
         n_vertex,
         paper_offset_bits: match opts.profile {
             Profile::Paper => offset_bits_for_m(opts.m).min(16),
-            Profile::Compact => 0,
+            Profile::Compact | Profile::Compact2 => 0,
         },
         max_block_triangles: opts.max_block_triangles,
         lmax_m: opts.lmax_m,

@@ -177,11 +177,13 @@ pub fn verify<R: Read>(r: R, file_bytes: u64) -> Result<BudgetReport, FormatErro
             called_for_bits: n18,
             used_bits: match header.profile {
                 crate::Profile::Paper => header.paper_offset_bits as f64,
-                crate::Profile::Compact => sum_resid as f64 / blocks.max(1) as f64,
+                crate::Profile::Compact | crate::Profile::Compact2 => {
+                    sum_resid as f64 / blocks.max(1) as f64
+                }
             },
             used_max_bits: match header.profile {
                 crate::Profile::Paper => header.paper_offset_bits as f64,
-                crate::Profile::Compact => max_resid as f64,
+                crate::Profile::Compact | crate::Profile::Compact2 => max_resid as f64,
             },
         },
     ];

@@ -32,7 +32,7 @@ fn meshes() -> Vec<(&'static str, Mesh)> {
 
 fn all_options(lmax: f64) -> Vec<PackOptions> {
     let mut v = Vec::new();
-    for p in [Profile::Paper, Profile::Compact] {
+    for p in [Profile::Paper, Profile::Compact, Profile::Compact2] {
         v.push(PackOptions::new(lmax).with_profile(p));
         v.push(PackOptions::new(lmax).with_profile(p).with_zstd(3));
         v.push(
@@ -107,7 +107,7 @@ fn one_long_strip_decodes_exactly_to_its_end() {
     // exact integer differences, so the last vertex is as exact as the first.
     use uts_format::header::{Header, Transport};
     use uts_format::{Encoder, Lattice, LatticeStrip, StripEdge, StripStep};
-    for profile in [Profile::Paper, Profile::Compact] {
+    for profile in [Profile::Paper, Profile::Compact, Profile::Compact2] {
         let header = Header {
             profile,
             transport: Transport::Raw,
@@ -164,7 +164,7 @@ fn offsets_that_do_not_fit_take_the_escape_and_stay_exact() {
     // residuals overflow any width that suits the rest of the grid.
     let mut m = procedural::grid(40, 30, 0.01);
     m.positions[500].z = 3.0;
-    for p in [Profile::Paper, Profile::Compact] {
+    for p in [Profile::Paper, Profile::Compact, Profile::Compact2] {
         let opts = PackOptions::new(0.0142).with_profile(p);
         let (bytes, header, summary) = pack_mesh(&m, &opts, Vec::new()).unwrap();
         assert!(summary.totals.escapes > 0, "{p:?}: no escape taken");
@@ -244,7 +244,7 @@ fn small_file(profile: Profile) -> Vec<u8> {
 
 #[test]
 fn every_truncated_prefix_is_a_typed_error() {
-    for p in [Profile::Paper, Profile::Compact] {
+    for p in [Profile::Paper, Profile::Compact, Profile::Compact2] {
         let bytes = small_file(p);
         assert!(decode_all(&bytes).is_ok());
         for n in 0..bytes.len() {
@@ -259,7 +259,7 @@ fn every_truncated_prefix_is_a_typed_error() {
 
 #[test]
 fn every_single_bit_flip_is_caught() {
-    for p in [Profile::Paper, Profile::Compact] {
+    for p in [Profile::Paper, Profile::Compact, Profile::Compact2] {
         let bytes = small_file(p);
         for bit in 0..bytes.len() * 8 {
             let mut c = bytes.clone();
@@ -297,14 +297,16 @@ proptest! {
 
     #[test]
     fn random_edits_of_a_valid_file_never_panic(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8), cut in any::<usize>()) {
-        let mut bytes = small_file(Profile::Compact);
-        for (i, v) in edits {
+        for p in [Profile::Compact, Profile::Compact2] {
+            let mut bytes = small_file(p);
+            for &(i, v) in &edits {
+                let n = bytes.len();
+                bytes[i % n] = v;
+            }
             let n = bytes.len();
-            bytes[i % n] = v;
+            bytes.truncate(n - cut % 16);
+            prop_assert!(decode_all(&bytes).is_err());
         }
-        let n = bytes.len();
-        bytes.truncate(n - cut % 16);
-        prop_assert!(decode_all(&bytes).is_err());
     }
 
     #[test]
@@ -315,7 +317,7 @@ proptest! {
         let mut next = || { s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407); (s >> 33) as u32 % n };
         let triangles: Vec<[u32; 3]> = (0..n).map(|_| [next(), next(), next()]).collect();
         let m = Mesh::new(positions, triangles);
-        for p in [Profile::Paper, Profile::Compact] {
+        for p in [Profile::Paper, Profile::Compact, Profile::Compact2] {
             let opts = PackOptions::new(7.0).with_profile(p).with_block_triangles(5);
             let (bytes, header, _) = pack_mesh(&m, &opts, Vec::new()).unwrap();
             let tris = decode_all(&bytes).unwrap();

@@ -35,6 +35,9 @@ pub enum ProfileArg {
     Paper,
     /// Vertex reuse, parallelogram prediction, per-block widths (default).
     Compact,
+    /// Format version 2: every vertex sent once by an Edgebreaker-style
+    /// traversal, parallelogram prediction, per-block widths.
+    Compact2,
 }
 
 /// Flags of `uts pack`.
@@ -74,7 +77,7 @@ pub struct PackReport {
     pub input: String,
     /// Output path (`-` for stdout).
     pub output: String,
-    /// `paper` or `compact`.
+    /// `paper`, `compact` or `compact2`.
     pub profile: &'static str,
     /// `raw` or `zstd`.
     pub transport: &'static str,
@@ -190,6 +193,7 @@ pub fn run(args: Args) -> CmdResult {
         .with_profile(match args.profile {
             ProfileArg::Paper => Profile::Paper,
             ProfileArg::Compact => Profile::Compact,
+            ProfileArg::Compact2 => Profile::Compact2,
         })
         .with_m(profile.m)
         .with_block_triangles(args.block_triangles);

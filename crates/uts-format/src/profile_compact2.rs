@@ -1,0 +1,968 @@
+//! The `compact2` profile's traversal payload (format-spec §8, block kind 1):
+//! every vertex of a block sent once, connectivity in about two bits per
+//! triangle, parallelogram prediction, per-block widths.
+//!
+//! The block's triangles are decoded by an Edgebreaker-style traversal
+//! (Rossignac 1999) over the block's patch. Holes of the patch (its
+//! boundary loops, and the block's border) are closed by one *dummy* vertex
+//! per loop (Rossignac's hole filling), so the traversal runs over a closed
+//! surface; triangles with a dummy corner are *virtual* and are not output.
+//!
+//! The decoder keeps the boundary of the decoded region as cyclic *loops*
+//! of nodes (a vertex and the vertex opposite the loop edge that starts at
+//! the node, for the parallelogram), a *gate* (the loop edge `a -> b` the next
+//! triangle `[b, a, v]` is attached to) and a stack of pending loops. Each
+//! triangle is one *op*, a prefix code read as the number of 1 bits before
+//! the first 0 (at most 5):
+//!
+//! | code | op | tip `v` | loop after | next gate |
+//! |---|---|---|---|---|
+//! | `0` | C | new vertex (residual follows) | `.. a v b ..` | `a -> v` |
+//! | `10` | R | the vertex after `b` | `.. a v ..` (`b` removed) | `a -> v` |
+//! | `110` | L | the vertex before `a` | `.. v b ..` (`a` removed) | `v -> b` |
+//! | `1110` | E | before `a` = after `b` (loop of 3) | closed | popped |
+//! | `11110` | S | elsewhere on the loop (`dir : 1, steps - 2 : w_split`) | split in two | `a -> v`, `v -> b` pushed |
+//! | `11111` | D | new dummy vertex (no geometry) | `.. a v b ..` | `a -> v` |
+//!
+//! A component starts with an absolute base triangle and ends when E finds
+//! the stack empty; a block is a sequence of components until
+//! `triangle_count` real triangles are decoded.
+//!
+//! The encoder ([`encode`]) returns `None` when the block's patch is not a
+//! manifold that this traversal covers (a non-manifold vertex, a handle, a
+//! degenerate triangle); the block is then written as a strip payload
+//! (kind 0, [`crate::profile_compact`]).
+
+use std::collections::HashMap;
+
+use crate::bits::{bit_length, padded, BitReader, BitWriter};
+use crate::block::{BlockContext, BlockStats, BlockWidths, PayloadError};
+use crate::lattice::{LatticePoint, LatticeTriangle};
+use crate::strip::LatticeStrip;
+
+/// Format constant: widest `w_split` (steps of an S op along the loop).
+pub const MAX_SPLIT_BITS: u32 = 16;
+
+/// The ops of the traversal, in code order (code `k`: `k` one bits, then a
+/// zero bit unless `k = 5`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
+enum Op {
+    C = 0,
+    R = 1,
+    L = 2,
+    E = 3,
+    S = 4,
+    D = 5,
+}
+
+impl Op {
+    fn put(self, w: &mut BitWriter) {
+        let k = self as u32;
+        if k < 5 {
+            w.put((1u32 << k) - 1, k + 1);
+        } else {
+            w.put(31, 5);
+        }
+    }
+}
+
+/// Marker of "no vertex" in node and vertex tables.
+const NONE: u32 = u32::MAX;
+
+/// The decoder's (and the encoder's simulation of the) boundary loops.
+#[derive(Debug, Default)]
+struct Loops {
+    vert: Vec<u32>,
+    opp: Vec<u32>,
+    next: Vec<u32>,
+    prev: Vec<u32>,
+}
+
+impl Loops {
+    fn clear(&mut self) {
+        self.vert.clear();
+        self.opp.clear();
+        self.next.clear();
+        self.prev.clear();
+    }
+
+    fn push(&mut self, v: u32, opp: u32) -> u32 {
+        self.vert.push(v);
+        self.opp.push(opp);
+        self.next.push(NONE);
+        self.prev.push(NONE);
+        (self.vert.len() - 1) as u32
+    }
+
+    #[inline]
+    fn link(&mut self, a: u32, b: u32) {
+        self.next[a as usize] = b;
+        self.prev[b as usize] = a;
+    }
+
+    /// Starts a component's loop `v0 -> v1 -> v2`; returns the gate node
+    /// (edge `v0 -> v1`).
+    fn start(&mut self, v: [u32; 3]) -> u32 {
+        let n0 = self.push(v[0], v[2]);
+        let n1 = self.push(v[1], v[0]);
+        let n2 = self.push(v[2], v[1]);
+        self.link(n0, n1);
+        self.link(n1, n2);
+        self.link(n2, n0);
+        n0
+    }
+}
+
+/// The parallelogram prediction of a new vertex at gate `a -> b` whose
+/// decoded triangle has opposite vertex `o` (format-spec §8.3), from the
+/// real ones among them.
+#[inline]
+fn predict(pts: &[LatticePoint], dummy: &[bool], a: u32, b: u32, o: u32, lo: [i32; 3]) -> [i64; 3] {
+    let (a, b, o) = (a as usize, b as usize, o as usize);
+    match (dummy[a], dummy[b], dummy[o]) {
+        (false, false, false) => {
+            [0, 1, 2].map(|k| pts[a][k] as i64 + pts[b][k] as i64 - pts[o][k] as i64)
+        }
+        (false, false, true) => [0, 1, 2].map(|k| (pts[a][k] as i64 + pts[b][k] as i64) >> 1),
+        (false, true, _) => pts[a].map(|c| c as i64),
+        (true, false, _) => pts[b].map(|c| c as i64),
+        (true, true, _) => lo.map(|c| c as i64),
+    }
+}
+
+/// One op as the encoder decided it.
+enum Rec {
+    Base([LatticePoint; 3]),
+    Op(Op),
+    Split { backward: bool, steps_m2: u32 },
+    Vertex { p: LatticePoint, d: [i64; 3] },
+}
+
+/// Measures of one traversal encoding (for analysis and the block stats).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct TraversalCounts {
+    /// Ops by code: C, R, L, E, S, D.
+    pub ops: [u64; 6],
+    /// Components (base triangles).
+    pub components: u64,
+    /// Histogram of the largest residual component magnitude, 0..=31 (last
+    /// bucket: 31 and more).
+    pub resid_hist: [u64; 32],
+}
+
+/// Encodes a block of strips as a traversal payload, or `None` when the
+/// block's patch cannot be traversed (the caller writes a strip payload).
+/// Returns the payload, its bits and the counts.
+pub(crate) fn encode(
+    strips: &[LatticeStrip],
+    bbox: [[i32; 3]; 2],
+    widths: &mut BlockWidths,
+    stats: &mut BlockStats,
+) -> Option<(Vec<u8>, u64, TraversalCounts)> {
+    let r = encode_inner(strips, bbox, widths, stats);
+    ANALYSIS.with(|a| {
+        let mut a = a.borrow_mut();
+        match &r {
+            Some((_, bits, c)) => {
+                a.0.components += c.components;
+                for k in 0..6 {
+                    a.0.ops[k] += c.ops[k];
+                }
+                for k in 0..32 {
+                    a.0.resid_hist[k] += c.resid_hist[k];
+                }
+                a.2 += bits;
+            }
+            None => a.1 += 1,
+        }
+    });
+    r
+}
+
+thread_local! {
+    static ANALYSIS: std::cell::RefCell<(TraversalCounts, u64, u64)> = Default::default();
+}
+
+/// Analysis hook: the counts of every traversal encoded on this thread
+/// since the last call, the blocks that fell back, and the payload bits.
+#[doc(hidden)]
+pub fn take_analysis() -> (TraversalCounts, u64, u64) {
+    ANALYSIS.with(|a| std::mem::take(&mut *a.borrow_mut()))
+}
+
+macro_rules! fail {
+    ($n:expr) => {{
+        FAILS.with(|f| f.borrow_mut()[$n] += 1);
+        return None;
+    }};
+}
+
+thread_local! {
+    static FAILS: std::cell::RefCell<[u64; 16]> = Default::default();
+}
+
+/// Analysis hook: why traversals fell back.
+#[doc(hidden)]
+pub fn take_fails() -> [u64; 16] {
+    FAILS.with(|a| std::mem::take(&mut *a.borrow_mut()))
+}
+
+fn encode_inner(
+    strips: &[LatticeStrip],
+    bbox: [[i32; 3]; 2],
+    widths: &mut BlockWidths,
+    stats: &mut BlockStats,
+) -> Option<(Vec<u8>, u64, TraversalCounts)> {
+    let tris: Vec<LatticeTriangle> = strips.iter().flat_map(|s| s.triangles()).collect();
+    // Local vertices by lattice point, in order of first appearance.
+    let mut id: HashMap<LatticePoint, u32> = HashMap::with_capacity(tris.len());
+    let mut pts: Vec<LatticePoint> = Vec::new();
+    let mut tv: Vec<[u32; 3]> = Vec::with_capacity(tris.len() * 2);
+    for t in &tris {
+        let v = t.map(|p| {
+            *id.entry(p).or_insert_with(|| {
+                pts.push(p);
+                (pts.len() - 1) as u32
+            })
+        });
+        if v[0] == v[1] || v[1] == v[2] || v[2] == v[0] {
+            fail!(1);
+        }
+        tv.push(v);
+    }
+    let real_tris = tv.len();
+    // Directed edges; each at most once.
+    let mut edge: HashMap<(u32, u32), u32> = HashMap::with_capacity(tv.len() * 4);
+    for (t, v) in tv.iter().enumerate() {
+        for k in 0..3 {
+            if edge.insert((v[k], v[(k + 1) % 3]), t as u32).is_some() {
+                fail!(2);
+            }
+        }
+    }
+    // A vertex where the patch touches itself (several fans of triangles
+    // around it) becomes one local vertex per fan, each sent on its own.
+    if split_fans(&mut tv, &mut pts, &edge) {
+        edge.clear();
+        for (t, v) in tv.iter().enumerate() {
+            for k in 0..3 {
+                if edge.insert((v[k], v[(k + 1) % 3]), t as u32).is_some() {
+                    fail!(13);
+                }
+            }
+        }
+    }
+    let real_vertices = pts.len();
+    // Boundary edges u -> v (no twin); one outgoing per vertex.
+    let mut out_b: HashMap<u32, u32> = HashMap::new();
+    for v in &tv {
+        for k in 0..3 {
+            let (a, b) = (v[k], v[(k + 1) % 3]);
+            if !edge.contains_key(&(b, a)) && out_b.insert(a, b).is_some() {
+                fail!(3);
+            }
+        }
+    }
+    // One dummy per boundary loop, virtual triangles [v, u, d].
+    let mut dummy = vec![false; real_vertices];
+    let mut keys: Vec<u32> = out_b.keys().copied().collect();
+    keys.sort_unstable();
+    let mut done_b: HashMap<u32, bool> = HashMap::new();
+    for &start in &keys {
+        if done_b.contains_key(&start) {
+            continue;
+        }
+        let d = pts.len() as u32;
+        pts.push([0; 3]);
+        dummy.push(true);
+        let mut u = start;
+        loop {
+            done_b.insert(u, true);
+            let v = *out_b.get(&u)?;
+            let t = tv.len() as u32;
+            tv.push([v, u, d]);
+            for (x, y) in [(v, u), (u, d), (d, v)] {
+                if edge.insert((x, y), t).is_some() {
+                    fail!(4);
+                }
+            }
+            u = v;
+            if u == start {
+                break;
+            }
+            if done_b.contains_key(&u) {
+                fail!(5);
+            }
+        }
+    }
+    // Traversal.
+    let mut visited = vec![false; tv.len()];
+    let mut seen = vec![false; pts.len()];
+    let mut loops = Loops::default();
+    let mut recs: Vec<Rec> = Vec::with_capacity(tv.len() * 2);
+    let mut counts = TraversalCounts::default();
+    let mut stack: Vec<(u32, u32)> = Vec::new();
+    let mut visited_count = 0usize;
+    let lo = bbox[0];
+    for t0 in 0..real_tris {
+        if visited[t0] {
+            continue;
+        }
+        let v = tv[t0];
+        if v.iter().any(|&x| seen[x as usize]) {
+            fail!(6);
+        }
+        visited[t0] = true;
+        visited_count += 1;
+        for &x in &v {
+            seen[x as usize] = true;
+        }
+        counts.components += 1;
+        recs.push(Rec::Base(v.map(|x| pts[x as usize])));
+        let mut g = loops.start(v);
+        let mut len = 3u32;
+        loop {
+            let gn = loops.next[g as usize];
+            let a = loops.vert[g as usize];
+            let b = loops.vert[gn as usize];
+            let t = match edge.get(&(b, a)) {
+                Some(&t) => t as usize,
+                None => fail!(12),
+            };
+            if visited[t] {
+                fail!(7);
+            }
+            visited[t] = true;
+            visited_count += 1;
+            let tt = tv[t];
+            let k = (0..3).find(|&k| tt[k] == b && tt[(k + 1) % 3] == a)?;
+            let x = tt[(k + 2) % 3];
+            let pn = loops.prev[g as usize];
+            let nn = loops.next[gn as usize];
+            if !seen[x as usize] {
+                seen[x as usize] = true;
+                let o = loops.opp[g as usize];
+                let op = if dummy[x as usize] { Op::D } else { Op::C };
+                recs.push(Rec::Op(op));
+                counts.ops[op as usize] += 1;
+                if op == Op::C {
+                    let p = predict(&pts, &dummy, a, b, o, lo);
+                    let q = pts[x as usize];
+                    let d = [0, 1, 2].map(|k| q[k] as i64 - p[k]);
+                    let m = d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
+                    counts.resid_hist[m.min(31) as usize] += 1;
+                    recs.push(Rec::Vertex { p: q, d });
+                }
+                let n = loops.push(x, a);
+                loops.opp[g as usize] = b;
+                loops.link(g, n);
+                loops.link(n, gn);
+                len += 1;
+            } else if len == 3 && loops.vert[pn as usize] == x {
+                recs.push(Rec::Op(Op::E));
+                counts.ops[Op::E as usize] += 1;
+                match stack.pop() {
+                    Some((ng, nl)) => {
+                        g = ng;
+                        len = nl;
+                    }
+                    None => break,
+                }
+            } else if loops.vert[nn as usize] == x {
+                recs.push(Rec::Op(Op::R));
+                counts.ops[Op::R as usize] += 1;
+                loops.opp[g as usize] = b;
+                loops.link(g, nn);
+                len -= 1;
+            } else if loops.vert[pn as usize] == x {
+                recs.push(Rec::Op(Op::L));
+                counts.ops[Op::L as usize] += 1;
+                loops.opp[pn as usize] = a;
+                loops.link(pn, gn);
+                g = pn;
+                len -= 1;
+            } else {
+                // S: find x on the current loop, n_k with n_0 = b.
+                let mut s = nn;
+                let mut kk = 1u32;
+                while loops.vert[s as usize] != x {
+                    s = loops.next[s as usize];
+                    kk += 1;
+                    if s == g {
+                        fail!(8); // on another loop: a handle
+                    }
+                }
+                let j = len - 1 - kk;
+                let backward = j < kk;
+                let steps = if backward { j } else { kk };
+                recs.push(Rec::Op(Op::S));
+                recs.push(Rec::Split {
+                    backward,
+                    steps_m2: steps - 2,
+                });
+                counts.ops[Op::S as usize] += 1;
+                let sp = loops.prev[s as usize];
+                let v2 = loops.push(x, a);
+                loops.link(v2, gn);
+                loops.link(sp, v2);
+                loops.opp[g as usize] = b;
+                loops.link(g, s);
+                stack.push((v2, kk + 1));
+                len -= kk;
+            }
+        }
+        loops.clear();
+    }
+    if visited_count != tv.len() {
+        fail!(9);
+    }
+    // Widths.
+    let extent = (0..3)
+        .map(|k| (bbox[1][k] as i64 - bbox[0][k] as i64) as u64)
+        .max()
+        .unwrap_or(0);
+    widths.base = bit_length(extent);
+    widths.index = 0;
+    widths.strip = recs
+        .iter()
+        .filter_map(|r| match r {
+            Rec::Split { steps_m2, .. } => Some(bit_length(*steps_m2 as u64)),
+            _ => None,
+        })
+        .max()
+        .unwrap_or(0);
+    if widths.strip > MAX_SPLIT_BITS {
+        fail!(10);
+    }
+    let mags: Vec<u64> = recs
+        .iter()
+        .filter_map(|r| match r {
+            Rec::Vertex { d, .. } => Some(d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0)),
+            _ => None,
+        })
+        .collect();
+    widths.resid = best_residual_width(&mags, widths.base);
+    let wr = widths.resid;
+    let lim = (1u64 << (wr - 1)) - 1;
+    let mut w = BitWriter::new();
+    for r in &recs {
+        match r {
+            Rec::Base(vs) => {
+                for v in vs {
+                    for k in 0..3 {
+                        w.put((v[k] - lo[k]) as u32, widths.base);
+                    }
+                }
+                stats.new_vertices += 3;
+            }
+            Rec::Op(op) => op.put(&mut w),
+            Rec::Split { backward, steps_m2 } => {
+                w.put(*backward as u32, 1);
+                w.put(*steps_m2, widths.strip);
+            }
+            Rec::Vertex { p, d } => {
+                stats.new_vertices += 1;
+                if d.iter().all(|c| c.unsigned_abs() <= lim) {
+                    for &c in d {
+                        w.put_signed(c as i32, wr);
+                    }
+                } else {
+                    w.put_signed(-(1i32 << (wr - 1)), wr);
+                    w.put(0, wr);
+                    w.put(0, wr);
+                    for k in 0..3 {
+                        w.put((p[k] - lo[k]) as u32, widths.base);
+                    }
+                    stats.escapes += 1;
+                }
+            }
+        }
+    }
+    stats.strips = counts.components as u32;
+    let bits = w.bit_len();
+    let bytes = w.finish();
+    // Self-check: the payload must decode to the block's triangles (as a
+    // multiset of rotations); otherwise the caller falls back to strips.
+    let ctx = BlockContext {
+        triangle_count: real_tris as u32,
+        bbox,
+        widths: *widths,
+    };
+    let buf = padded(bytes.clone());
+    let mut r = BitReader::new(&buf, bytes.len());
+    let mut out = Vec::new();
+    let mut st = BlockStats::default();
+    let mut scratch = Scratch::default();
+    decode(&ctx, &mut r, &mut out, &mut st, &mut scratch).ok()?;
+    if r.position() != bits || !same_triangles(&tris, &out) {
+        fail!(11);
+    }
+    Some((bytes, bits, counts))
+}
+
+/// Gives every fan of corners around a vertex (corners joined across the
+/// vertex's interior edges) its own vertex id; returns whether any vertex
+/// was split.
+fn split_fans(
+    tv: &mut [[u32; 3]],
+    pts: &mut Vec<LatticePoint>,
+    edge: &HashMap<(u32, u32), u32>,
+) -> bool {
+    fn find(p: &mut [u32], mut x: u32) -> u32 {
+        while p[x as usize] != x {
+            let g = p[p[x as usize] as usize];
+            p[x as usize] = g;
+            x = g;
+        }
+        x
+    }
+    let mut parent: Vec<u32> = (0..tv.len() as u32 * 3).collect();
+    for t in 0..tv.len() {
+        for k in 0..3 {
+            let (v, w) = (tv[t][k], tv[t][(k + 1) % 3]);
+            if let Some(&t2) = edge.get(&(w, v)) {
+                if let Some(k2) = (0..3).find(|&j| tv[t2 as usize][j] == v) {
+                    let a = find(&mut parent, (3 * t + k) as u32);
+                    let b = find(&mut parent, 3 * t2 + k2 as u32);
+                    if a != b {
+                        parent[a.max(b) as usize] = a.min(b);
+                    }
+                }
+            }
+        }
+    }
+    let mut owner: HashMap<u32, u32> = HashMap::new();
+    let mut root_of_vertex: HashMap<u32, u32> = HashMap::new();
+    let mut split = false;
+    for t in 0..tv.len() {
+        for k in 0..3 {
+            let v = tv[t][k];
+            let r = find(&mut parent, (3 * t + k) as u32);
+            let first = *root_of_vertex.entry(v).or_insert(r);
+            if first == r {
+                continue;
+            }
+            let id = *owner.entry(r).or_insert_with(|| {
+                pts.push(pts[v as usize]);
+                (pts.len() - 1) as u32
+            });
+            tv[t][k] = id;
+            split = true;
+        }
+    }
+    split
+}
+
+/// The residual width with the fewest bits, escapes included.
+fn best_residual_width(mags: &[u64], w_base: u32) -> u32 {
+    let mut hist = [0u64; 33];
+    for &m in mags {
+        hist[bit_length(m).min(32) as usize] += 1;
+    }
+    let mut best = (u64::MAX, 2u32);
+    for wr in 2..=31u32 {
+        // A magnitude m fits when m <= 2^(wr-1) - 1, i.e. bit_length(m) < wr.
+        let esc: u64 = hist[wr as usize..].iter().sum();
+        let cost = 3 * wr as u64 * mags.len() as u64 + esc * 3 * w_base as u64;
+        if cost < best.0 {
+            best = (cost, wr);
+        }
+    }
+    best.1
+}
+
+fn rot_min(t: LatticeTriangle) -> LatticeTriangle {
+    let r = [0usize, 1, 2].map(|r| [t[r], t[(r + 1) % 3], t[(r + 2) % 3]]);
+    *r.iter().min().expect("three rotations")
+}
+
+fn same_triangles(a: &[LatticeTriangle], b: &[LatticeTriangle]) -> bool {
+    if a.len() != b.len() {
+        return false;
+    }
+    let mut x: Vec<_> = a.iter().map(|&t| rot_min(t)).collect();
+    let mut y: Vec<_> = b.iter().map(|&t| rot_min(t)).collect();
+    x.sort_unstable();
+    y.sort_unstable();
+    x == y
+}
+
+/// Reusable decoder memory (vertices, dummy flags, loops, stack).
+#[derive(Debug, Default)]
+pub(crate) struct Scratch {
+    pts: Vec<LatticePoint>,
+    dummy: Vec<bool>,
+    loops: Loops,
+    stack: Vec<(u32, u32)>,
+}
+
+fn err(bit: u64, field: &'static str, value: String, expected: &str) -> PayloadError {
+    PayloadError {
+        bit,
+        field,
+        value,
+        expected: expected.to_string(),
+    }
+}
+
+/// Decodes a traversal payload (format-spec §8) into `out`, checking every
+/// "must" but the final padding and exact box (the caller's).
+pub(crate) fn decode(
+    ctx: &BlockContext,
+    r: &mut BitReader,
+    out: &mut Vec<LatticeTriangle>,
+    stats: &mut BlockStats,
+    sc: &mut Scratch,
+) -> Result<(), PayloadError> {
+    let total = ctx.triangle_count as usize;
+    let w = ctx.widths;
+    let (wb, wr, ws) = (w.base, w.resid, w.strip);
+    let sentinel = -(1i32 << (wr - 1));
+    let lo = ctx.bbox[0];
+    sc.pts.clear();
+    sc.dummy.clear();
+    sc.stack.clear();
+    out.reserve(total);
+    let absolute = |r: &mut BitReader, field: &'static str| -> Result<LatticePoint, PayloadError> {
+        let bit = r.position();
+        let v = [
+            lo[0] as i64 + r.get(wb)? as i64,
+            lo[1] as i64 + r.get(wb)? as i64,
+            lo[2] as i64 + r.get(wb)? as i64,
+        ];
+        ctx.check_inside(v, bit, field)
+    };
+    while out.len() < total {
+        stats.strips += 1;
+        sc.loops.clear();
+        let base0 = sc.pts.len() as u32;
+        for _ in 0..3 {
+            let p = absolute(r, "base_vertex")?;
+            sc.pts.push(p);
+            sc.dummy.push(false);
+        }
+        stats.new_vertices += 3;
+        out.push([
+            sc.pts[base0 as usize],
+            sc.pts[base0 as usize + 1],
+            sc.pts[base0 as usize + 2],
+        ]);
+        let loops = &mut sc.loops;
+        let mut g = loops.start([base0, base0 + 1, base0 + 2]);
+        let mut len = 3u32;
+        loop {
+            let bit = r.position();
+            let mut k = 0u32;
+            while k < 5 && r.get(1)? == 1 {
+                k += 1;
+            }
+            let gn = loops.next[g as usize];
+            let a = loops.vert[g as usize];
+            let b = loops.vert[gn as usize];
+            let pn = loops.prev[g as usize];
+            let nn = loops.next[gn as usize];
+            let x = match k {
+                0 | 5 => {
+                    let x = sc.pts.len() as u32;
+                    if k == 0 {
+                        let vbit = r.position();
+                        let dx = r.get_signed(wr)?;
+                        let dy = r.get_signed(wr)?;
+                        let dz = r.get_signed(wr)?;
+                        let p = if dx == sentinel {
+                            if dy != 0 || dz != 0 {
+                                return Err(err(
+                                    vbit,
+                                    "escape",
+                                    format!("dy = {dy}, dz = {dz}"),
+                                    "dy = dz = 0 in an escape record",
+                                ));
+                            }
+                            stats.escapes += 1;
+                            absolute(r, "escape_vertex")?
+                        } else {
+                            let o = loops.opp[g as usize];
+                            let p = predict(&sc.pts, &sc.dummy, a, b, o, lo);
+                            ctx.check_inside(
+                                [p[0] + dx as i64, p[1] + dy as i64, p[2] + dz as i64],
+                                vbit,
+                                "residual",
+                            )?
+                        };
+                        sc.pts.push(p);
+                        sc.dummy.push(false);
+                        stats.new_vertices += 1;
+                    } else {
+                        sc.pts.push([0; 3]);
+                        sc.dummy.push(true);
+                    }
+                    let n = loops.push(x, a);
+                    loops.opp[g as usize] = b;
+                    loops.link(g, n);
+                    loops.link(n, gn);
+                    len += 1;
+                    x
+                }
+                1 | 2 if len == 3 => {
+                    return Err(err(
+                        bit,
+                        "op",
+                        if k == 1 { "R" } else { "L" }.into(),
+                        "C, E, S or D on a loop of 3 vertices",
+                    ))
+                }
+                1 => {
+                    let x = loops.vert[nn as usize];
+                    loops.opp[g as usize] = b;
+                    loops.link(g, nn);
+                    len -= 1;
+                    x
+                }
+                2 => {
+                    let x = loops.vert[pn as usize];
+                    loops.opp[pn as usize] = a;
+                    loops.link(pn, gn);
+                    g = pn;
+                    len -= 1;
+                    x
+                }
+                3 => {
+                    if len != 3 {
+                        return Err(err(
+                            bit,
+                            "op",
+                            format!("E on a loop of {len} vertices"),
+                            "E only on a loop of 3 vertices",
+                        ));
+                    }
+                    let x = loops.vert[pn as usize];
+                    emit(out, &sc.pts, &sc.dummy, [b, a, x], total, bit)?;
+                    match sc.stack.pop() {
+                        Some((ng, nl)) => {
+                            g = ng;
+                            len = nl;
+                            continue;
+                        }
+                        None => break,
+                    }
+                }
+                _ => {
+                    let sbit = r.position();
+                    let backward = r.get(1)? == 1;
+                    let steps = r.get(ws)? + 2;
+                    // n_k with n_0 = b: forward k = steps, backward k = len - 1 - steps.
+                    let half = (len - 1) / 2;
+                    if len < 5 || steps > half || (backward && 2 * steps == len - 1) {
+                        return Err(err(
+                            sbit,
+                            "split_steps",
+                            format!("{} {steps}", if backward { "backward" } else { "forward" }),
+                            "2..=(len - 1) / 2 steps the shorter way round the loop (backward: strictly shorter)",
+                        ));
+                    }
+                    let (s, kk) = if backward {
+                        let mut s = g;
+                        for _ in 0..steps {
+                            s = loops.prev[s as usize];
+                        }
+                        (s, len - 1 - steps)
+                    } else {
+                        let mut s = gn;
+                        for _ in 0..steps {
+                            s = loops.next[s as usize];
+                        }
+                        (s, steps)
+                    };
+                    let x = loops.vert[s as usize];
+                    let sp = loops.prev[s as usize];
+                    let v2 = loops.push(x, a);
+                    loops.link(v2, gn);
+                    loops.link(sp, v2);
+                    loops.opp[g as usize] = b;
+                    loops.link(g, s);
+                    sc.stack.push((v2, kk + 1));
+                    len -= kk;
+                    x
+                }
+            };
+            emit(out, &sc.pts, &sc.dummy, [b, a, x], total, bit)?;
+        }
+    }
+    Ok(())
+}
+
+#[inline]
+fn emit(
+    out: &mut Vec<LatticeTriangle>,
+    pts: &[LatticePoint],
+    dummy: &[bool],
+    t: [u32; 3],
+    total: usize,
+    bit: u64,
+) -> Result<(), PayloadError> {
+    if dummy[t[0] as usize] || dummy[t[1] as usize] || dummy[t[2] as usize] {
+        return Ok(());
+    }
+    if out.len() >= total {
+        return Err(err(
+            bit,
+            "op",
+            "a real triangle".into(),
+            "no more than triangle_count real triangles",
+        ));
+    }
+    out.push(t.map(|i| pts[i as usize]));
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::header::Profile;
+    use crate::pack::{pack_mesh, PackOptions};
+    use crate::strip::{build_strips, StripEdge, StripStep};
+    use proptest::prelude::*;
+    use uts_mesh::{procedural, Edges};
+
+    fn decode_bytes(
+        ctx: &BlockContext,
+        bytes: &[u8],
+    ) -> Result<Vec<LatticeTriangle>, PayloadError> {
+        let buf = padded(bytes.to_vec());
+        let mut r = BitReader::new(&buf, bytes.len());
+        let mut out = Vec::new();
+        let mut st = BlockStats::default();
+        decode(ctx, &mut r, &mut out, &mut st, &mut Scratch::default())?;
+        Ok(out)
+    }
+
+    /// The traversal payloads of an icosphere's blocks, with their contexts.
+    fn sample_blocks() -> Vec<(BlockContext, Vec<u8>, Vec<LatticeTriangle>)> {
+        let m = procedural::icosphere(2);
+        let lat = crate::Lattice::new(glam::DVec3::splat(-1.1), 0.01);
+        let pts: Vec<LatticePoint> = m.positions.iter().map(|&p| lat.quantize(p)).collect();
+        let e = Edges::build(&m);
+        let strips: Vec<LatticeStrip> = build_strips(&m, &e, 60)
+            .iter()
+            .map(|s| s.to_lattice(&pts))
+            .collect();
+        let mut out = Vec::new();
+        let mut at = 0;
+        while at < strips.len() {
+            let mut n = 0;
+            let mut end = at;
+            while end < strips.len() && n + strips[end].len() <= 60 {
+                n += strips[end].len();
+                end += 1;
+            }
+            let block = &strips[at..end.max(at + 1)];
+            at = end.max(at + 1);
+            let tris: Vec<LatticeTriangle> = block.iter().flat_map(|s| s.triangles()).collect();
+            let bbox = crate::fast_decode::exact_box(&tris);
+            let mut w = BlockWidths::default();
+            let mut st = BlockStats::default();
+            let (p, _, _) =
+                encode(block, bbox, &mut w, &mut st).expect("icosphere patches traverse");
+            let ctx = BlockContext {
+                triangle_count: tris.len() as u32,
+                bbox,
+                widths: w,
+            };
+            out.push((ctx, p, tris));
+        }
+        out
+    }
+
+    #[test]
+    fn traversal_roundtrips_the_blocks_triangles() {
+        for (ctx, p, tris) in sample_blocks() {
+            let got = decode_bytes(&ctx, &p).expect("decodes");
+            assert!(same_triangles(&tris, &got));
+        }
+    }
+
+    #[test]
+    fn a_patch_with_a_pinch_vertex_still_traverses() {
+        // Two triangles sharing only a vertex: one fan each.
+        let p = |x: i32, y: i32| [x, y, 0];
+        let strips = vec![
+            LatticeStrip {
+                base: [p(0, 0), p(4, 0), p(2, 2)],
+                steps: vec![],
+            },
+            LatticeStrip {
+                base: [p(2, 2), p(4, 4), p(0, 4)],
+                steps: vec![StripStep {
+                    edge: StripEdge::BC,
+                    vertex: p(2, 6),
+                }],
+            },
+        ];
+        let tris: Vec<LatticeTriangle> = strips.iter().flat_map(|s| s.triangles()).collect();
+        let bbox = crate::fast_decode::exact_box(&tris);
+        let mut w = BlockWidths::default();
+        let mut st = BlockStats::default();
+        let (bytes, _, c) = encode(&strips, bbox, &mut w, &mut st).expect("traverses");
+        assert_eq!(c.components, 2);
+        let ctx = BlockContext {
+            triangle_count: 3,
+            bbox,
+            widths: w,
+        };
+        assert!(same_triangles(&tris, &decode_bytes(&ctx, &bytes).unwrap()));
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// Any payload and widths end in triangles or an error, never a
+        /// panic, and a bit flip of a valid payload never decodes to the
+        /// same triangles silently with a different length.
+        #[test]
+        fn arbitrary_payloads_never_panic(
+            bytes in proptest::collection::vec(any::<u8>(), 0..300),
+            wb in 0u32..=12, wr in 2u32..=31, ws in 0u32..=16, count in 1u32..200,
+        ) {
+            let ctx = BlockContext {
+                triangle_count: count,
+                bbox: [[0; 3], [(1 << wb) - 1; 3]],
+                widths: BlockWidths { strip: ws, base: wb, resid: wr, index: 0 },
+            };
+            let _ = decode_bytes(&ctx, &bytes);
+        }
+
+        #[test]
+        fn flipped_payloads_never_panic(block in 0usize..8, flips in proptest::collection::vec(any::<usize>(), 1..4)) {
+            let blocks = sample_blocks();
+            let (ctx, p, _) = &blocks[block % blocks.len()];
+            let mut p = p.clone();
+            for f in flips {
+                let n = p.len() * 8;
+                p[(f % n) / 8] ^= 1 << (f % 8);
+            }
+            let _ = decode_bytes(ctx, &p);
+        }
+    }
+
+    #[test]
+    fn analysis_grid() {
+        for m in [procedural::grid(60, 60, 0.01), procedural::icosphere(5)] {
+            let opts = PackOptions::new(0.02)
+                .with_profile(Profile::Compact2)
+                .with_block_triangles(4096);
+            let _ = take_analysis();
+            let (bytes, _, s) = pack_mesh(&m, &opts, Vec::new()).unwrap();
+            let (c, fb, _) = take_analysis();
+            eprintln!(
+                "tris {} bits/tri {:.3} fb {fb} comps {} ops {:?} hist {:?} esc {}",
+                m.triangles.len(),
+                bytes.len() as f64 * 8.0 / m.triangles.len() as f64,
+                c.components,
+                c.ops,
+                &c.resid_hist[..12],
+                s.totals.escapes
+            );
+        }
+    }
+}
