@@ -33,8 +33,9 @@ pub const TAG_END: u8 = b'E';
 pub const MAX_INDEX_BITS: u32 = 18;
 /// Format constant: block kind (record byte 1) of a strip payload (§6, §7).
 pub const KIND_STRIPS: u8 = 0;
-/// Format constant: block kind of a traversal payload (profile compact2, §8).
-pub const KIND_TRAVERSAL: u8 = 1;
+/// Format constant: block kinds of traversal payloads (profile compact2,
+/// §8): 1 parallelogram, 2 equilateral, 3 mean prediction.
+pub const KIND_TRAVERSAL: std::ops::RangeInclusive<u8> = 1..=3;
 
 /// The per-block bit widths (block header bytes 40..44).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -185,7 +186,7 @@ pub(crate) fn max_payload_bits(h: &Header, kind: u8, triangles: u32, w: &BlockWi
     let n = h.n_vertex as u64;
     let per = match (h.profile, kind) {
         (Profile::Paper, _) => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
-        (_, KIND_TRAVERSAL) => {
+        (_, 1..=3) => {
             4 * (6 + w.strip as u64 + 3 * w.resid as u64 + 3 * w.base as u64) + 9 * w.base as u64
         }
         _ => w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64),
@@ -213,7 +214,7 @@ impl RecordHeader {
         };
         let kind = b[1];
         let kinds_ok = match h.profile {
-            Profile::Compact2 => kind == KIND_STRIPS || kind == KIND_TRAVERSAL,
+            Profile::Compact2 => kind == KIND_STRIPS || KIND_TRAVERSAL.contains(&kind),
             _ => kind == KIND_STRIPS,
         };
         if !kinds_ok {
@@ -221,7 +222,7 @@ impl RecordHeader {
                 "kind",
                 1,
                 kind.to_string(),
-                "0 (strips); 1 (traversal) only in profile compact2".into(),
+                "0 (strips); 1..=3 (traversal) only in profile compact2".into(),
             ));
         }
         let triangle_count = u16::from_le_bytes([b[2], b[3]]) as u32;
@@ -311,15 +312,24 @@ impl RecordHeader {
                         "2..=31".into(),
                     ));
                 }
-                if kind == KIND_TRAVERSAL && widths.index != 0 {
-                    return Err(bad(
-                        "w_index",
-                        43,
-                        widths.index.to_string(),
-                        "0 in a traversal block".into(),
-                    ));
-                }
-                if widths.index > MAX_INDEX_BITS {
+                if KIND_TRAVERSAL.contains(&kind) {
+                    if !(2..=31).contains(&widths.index) {
+                        return Err(bad(
+                            "w_height",
+                            43,
+                            widths.index.to_string(),
+                            "2..=31 in a traversal block".into(),
+                        ));
+                    }
+                    if widths.strip > profile_compact2::MAX_SPLIT_BITS {
+                        return Err(bad(
+                            "w_split",
+                            40,
+                            widths.strip.to_string(),
+                            format!("0..={}", profile_compact2::MAX_SPLIT_BITS),
+                        ));
+                    }
+                } else if widths.index > MAX_INDEX_BITS {
                     return Err(bad(
                         "w_index",
                         43,
@@ -402,8 +412,8 @@ pub fn encode_block(
             let strips_payload = profile_compact::encode(strips, bbox, &mut sw, &mut ss);
             let (mut tw, mut ts) = (widths, stats);
             match profile_compact2::encode(strips, bbox, &mut tw, &mut ts) {
-                Some((p, bits, _)) if bits <= strips_payload.1 => {
-                    kind = KIND_TRAVERSAL;
+                Some((p, bits, _, pred)) if bits <= strips_payload.1 => {
+                    kind = pred;
                     (widths, stats) = (tw, ts);
                     (p, bits)
                 }
@@ -531,7 +541,7 @@ pub(crate) fn decode_block_into(
             &mut out.triangles,
             &mut stats,
         ),
-        (_, KIND_TRAVERSAL) => Err(fast_decode::Fallback),
+        (_, 1..=3) => Err(fast_decode::Fallback),
         _ => fast_decode::compact(
             &ctx,
             &scratch.payload,
@@ -598,9 +608,7 @@ fn checked_payload(
     };
     match (h.profile, kind) {
         (Profile::Paper, _) => profile_paper::decode(h, ctx, &mut r, triangles, &mut stats),
-        (_, KIND_TRAVERSAL) => {
-            profile_compact2::decode(ctx, &mut r, triangles, &mut stats, traversal)
-        }
+        (_, 1..=3) => profile_compact2::decode(ctx, kind, &mut r, triangles, &mut stats, traversal),
         _ => profile_compact::decode(ctx, &mut r, triangles, &mut stats),
     }
     .map_err(place)?;

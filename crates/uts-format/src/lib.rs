@@ -33,6 +33,7 @@ pub mod index;
 pub mod lattice;
 pub mod normal_cone;
 pub mod pack;
+pub mod partition;
 pub mod profile_compact;
 pub mod profile_compact2;
 pub mod profile_paper;

@@ -20,13 +20,17 @@ use crate::encoder::{EncodeSummary, Encoder};
 use crate::error::FormatError;
 use crate::header::{Header, Profile, Transport, ViewRecord, MAX_N_VERTEX};
 use crate::lattice::{Lattice, LatticePoint, LatticeTriangle};
+use crate::partition::grow_blocks;
 use crate::profile_paper::offset_bits_for_m;
-use crate::strip::build_strips;
+use crate::strip::{build_strips, LatticeStrip};
 
 /// Default positioning coefficient M of (17) (the article's value).
 pub const DEFAULT_M: f64 = 25.0;
 /// Default triangles per block.
 pub const DEFAULT_BLOCK_TRIANGLES: u32 = 1024;
+/// Default triangles per block of the compact2 profile (bigger blocks:
+/// shorter borders, fewer vertices sent twice; measured in docs/format.md).
+pub const DEFAULT_COMPACT2_BLOCK_TRIANGLES: u32 = 16384;
 /// Default zstd level of `--zstd` when none is given.
 pub const DEFAULT_ZSTD_LEVEL: i32 = 19;
 
@@ -182,10 +186,25 @@ pub fn pack_mesh<W: Write>(
         .map(|&p| lattice.quantize(p))
         .collect();
     let edges = Edges::build(&welded);
-    let strips = build_strips(&welded, &edges, opts.max_block_triangles as usize);
     let mut enc = Encoder::new(w, header.clone(), opts.zstd_level)?;
-    for s in &strips {
-        enc.write_strip(&s.to_lattice(&points))?;
+    if opts.profile == Profile::Compact2 {
+        // Connected breadth-first blocks; the traversal ignores strips, so
+        // each triangle goes in as a one-triangle strip.
+        for block in grow_blocks(&welded, &edges, opts.max_block_triangles as usize) {
+            for t in block {
+                let tri = welded.triangles[t as usize];
+                enc.write_strip(&LatticeStrip {
+                    base: tri.map(|v| points[v as usize]),
+                    steps: Vec::new(),
+                })?;
+            }
+            enc.flush_block()?;
+        }
+    } else {
+        let strips = build_strips(&welded, &edges, opts.max_block_triangles as usize);
+        for s in &strips {
+            enc.write_strip(&s.to_lattice(&points))?;
+        }
     }
     let (w, summary) = enc.finish()?;
     Ok((w, header, summary))

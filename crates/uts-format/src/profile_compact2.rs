@@ -131,12 +131,165 @@ fn predict(pts: &[LatticePoint], dummy: &[bool], a: u32, b: u32, o: u32, lo: [i3
     }
 }
 
+/// Predictor of a traversal block (the block kind, record byte 1).
+pub const PRED_PARALLELOGRAM: u8 = 1;
+/// Equilateral apex in the gate triangle's plane.
+pub const PRED_EQUILATERAL: u8 = 2;
+/// The mean of the two.
+pub const PRED_MEAN: u8 = 3;
+
+/// The local frame of a new vertex (format-spec §8.3): the tangent
+/// prediction `p`, the height axis `h` (largest component of the gate
+/// triangle's normal `n`) and whether the height comes from the plane.
+struct Frame {
+    p: [i64; 3],
+    h: usize,
+    n: [i128; 3],
+    a: [i128; 3],
+    plane: bool,
+}
+
+/// floor(sqrt(v)).
+fn isqrt(v: u128) -> u128 {
+    if v == 0 {
+        return 0;
+    }
+    let mut x = (v as f64).sqrt() as u128;
+    while x * x > v {
+        x -= 1;
+    }
+    while (x + 1) * (x + 1) <= v {
+        x += 1;
+    }
+    x
+}
+
+/// n / d rounded to nearest, halves away from zero; `d != 0`.
+fn round_div(n: i128, d: i128) -> i128 {
+    let (n, d) = if d < 0 { (-n, -d) } else { (n, d) };
+    if n >= 0 {
+        (2 * n + d) / (2 * d)
+    } else {
+        -((-2 * n + d) / (2 * d))
+    }
+}
+
+fn sat(v: i128) -> i64 {
+    v.clamp(i64::MIN as i128 / 4, i64::MAX as i128 / 4) as i64
+}
+
+#[inline]
+fn frame(
+    pts: &[LatticePoint],
+    dummy: &[bool],
+    a: u32,
+    b: u32,
+    o: u32,
+    lo: [i32; 3],
+    kind: u8,
+) -> Frame {
+    let real = !dummy[a as usize] && !dummy[b as usize] && !dummy[o as usize];
+    if !real {
+        return Frame {
+            p: predict(pts, dummy, a, b, o, lo),
+            h: 2,
+            n: [0; 3],
+            a: [0; 3],
+            plane: false,
+        };
+    }
+    let f = |i: u32| pts[i as usize].map(|x| x as i128);
+    let (a, b, o) = (f(a), f(b), f(o));
+    let sub = |x: [i128; 3], y: [i128; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
+    let cross = |x: [i128; 3], y: [i128; 3]| {
+        [
+            x[1] * y[2] - x[2] * y[1],
+            x[2] * y[0] - x[0] * y[2],
+            x[0] * y[1] - x[1] * y[0],
+        ]
+    };
+    let ab = sub(b, a);
+    let n = cross(ab, sub(o, a));
+    let mut h = 0;
+    for k in 1..3 {
+        if n[k].abs() > n[h].abs() {
+            h = k;
+        }
+    }
+    let par = [0, 1, 2].map(|k| a[k] + b[k] - o[k]);
+    let p = if kind == PRED_PARALLELOGRAM {
+        par
+    } else {
+        let s = isqrt((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) as u128) as i128;
+        let eq = if s == 0 {
+            par
+        } else {
+            let c = cross(ab, n);
+            [0, 1, 2].map(|k| (a[k] + b[k] + round_div(1732 * c[k], 1000 * s)).div_euclid(2))
+        };
+        if kind == PRED_EQUILATERAL {
+            eq
+        } else {
+            [0, 1, 2].map(|k| (par[k] + eq[k]).div_euclid(2))
+        }
+    };
+    Frame {
+        p: p.map(sat),
+        h,
+        n,
+        a,
+        plane: n[h] != 0,
+    }
+}
+
+impl Frame {
+    /// The tangent axes, in order.
+    #[inline]
+    fn tangents(&self) -> (usize, usize) {
+        ((self.h + 1) % 3, (self.h + 2) % 3)
+    }
+
+    /// The predicted height at tangent coordinates `x1`, `x2`.
+    #[inline]
+    fn height(&self, x1: i64, x2: i64) -> i64 {
+        if !self.plane {
+            return self.p[self.h];
+        }
+        let (t1, t2) = self.tangents();
+        let n = &self.n;
+        let num = n[t1] * (x1 as i128 - self.a[t1]) + n[t2] * (x2 as i128 - self.a[t2]);
+        sat(self.a[self.h] - round_div(num, n[self.h]))
+    }
+
+    /// The residual `[d_t1, d_t2, d_h]` of vertex `q`.
+    fn residual(&self, q: LatticePoint) -> [i64; 3] {
+        let (t1, t2) = self.tangents();
+        let q = q.map(|c| c as i64);
+        [
+            q[t1] - self.p[t1],
+            q[t2] - self.p[t2],
+            q[self.h] - self.height(q[t1], q[t2]),
+        ]
+    }
+
+    /// The vertex of residual `d` (unchecked coordinates).
+    #[inline]
+    fn vertex(&self, d: [i64; 3]) -> [i64; 3] {
+        let (t1, t2) = self.tangents();
+        let mut v = [0i64; 3];
+        v[t1] = self.p[t1] + d[0];
+        v[t2] = self.p[t2] + d[1];
+        v[self.h] = self.height(v[t1], v[t2]) + d[2];
+        v
+    }
+}
+
 /// One op as the encoder decided it.
 enum Rec {
     Base([LatticePoint; 3]),
     Op(Op),
     Split { backward: bool, steps_m2: u32 },
-    Vertex { p: LatticePoint, d: [i64; 3] },
+    Vertex { p: LatticePoint, gate: [u32; 3] },
 }
 
 /// Measures of one traversal encoding (for analysis and the block stats).
@@ -159,12 +312,12 @@ pub(crate) fn encode(
     bbox: [[i32; 3]; 2],
     widths: &mut BlockWidths,
     stats: &mut BlockStats,
-) -> Option<(Vec<u8>, u64, TraversalCounts)> {
+) -> Option<(Vec<u8>, u64, TraversalCounts, u8)> {
     let r = encode_inner(strips, bbox, widths, stats);
     ANALYSIS.with(|a| {
         let mut a = a.borrow_mut();
         match &r {
-            Some((_, bits, c)) => {
+            Some((_, bits, c, _)) => {
                 a.0.components += c.components;
                 for k in 0..6 {
                     a.0.ops[k] += c.ops[k];
@@ -213,7 +366,7 @@ fn encode_inner(
     bbox: [[i32; 3]; 2],
     widths: &mut BlockWidths,
     stats: &mut BlockStats,
-) -> Option<(Vec<u8>, u64, TraversalCounts)> {
+) -> Option<(Vec<u8>, u64, TraversalCounts, u8)> {
     let tris: Vec<LatticeTriangle> = strips.iter().flat_map(|s| s.triangles()).collect();
     // Local vertices by lattice point, in order of first appearance.
     let mut id: HashMap<LatticePoint, u32> = HashMap::with_capacity(tris.len());
@@ -349,10 +502,15 @@ fn encode_inner(
                 if op == Op::C {
                     let p = predict(&pts, &dummy, a, b, o, lo);
                     let q = pts[x as usize];
-                    let d = [0, 1, 2].map(|k| q[k] as i64 - p[k]);
-                    let m = d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
+                    recs.push(Rec::Vertex {
+                        p: q,
+                        gate: [a, b, o],
+                    });
+                    let f = frame(&pts, &dummy, a, b, o, lo, PRED_EQUILATERAL);
+                    let d = f.residual(q);
+                    let m = if f.plane { d[2].unsigned_abs() } else { 31 };
                     counts.resid_hist[m.min(31) as usize] += 1;
-                    recs.push(Rec::Vertex { p: q, d });
+                    let _ = p;
                 }
                 let n = loops.push(x, a);
                 loops.opp[g as usize] = b;
@@ -435,16 +593,30 @@ fn encode_inner(
     if widths.strip > MAX_SPLIT_BITS {
         fail!(10);
     }
-    let mags: Vec<u64> = recs
-        .iter()
-        .filter_map(|r| match r {
-            Rec::Vertex { d, .. } => Some(d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0)),
-            _ => None,
-        })
-        .collect();
-    widths.resid = best_residual_width(&mags, widths.base);
-    let wr = widths.resid;
-    let lim = (1u64 << (wr - 1)) - 1;
+    // The predictor, tangent and height widths with the fewest bits.
+    type Choice = (u64, u8, u32, u32, Vec<[i64; 3]>);
+    let mut best: Option<Choice> = None;
+    for kind in [PRED_PARALLELOGRAM, PRED_EQUILATERAL, PRED_MEAN] {
+        let ds: Vec<[i64; 3]> = recs
+            .iter()
+            .filter_map(|r| match r {
+                Rec::Vertex { p, gate } => {
+                    Some(frame(&pts, &dummy, gate[0], gate[1], gate[2], lo, kind).residual(*p))
+                }
+                _ => None,
+            })
+            .collect();
+        let (cost, wt, wh) = best_widths(&ds, widths.base);
+        if best.as_ref().is_none_or(|b| cost < b.0) {
+            best = Some((cost, kind, wt, wh, ds));
+        }
+    }
+    let (_, kind, wt, wh, ds) = best?;
+    widths.resid = wt;
+    widths.index = wh;
+    let mut ds = ds.into_iter();
+    let lim_t = (1i64 << (wt - 1)) - 1;
+    let lim_h = (1i64 << (wh - 1)) - 1;
     let mut w = BitWriter::new();
     for r in &recs {
         match r {
@@ -461,16 +633,17 @@ fn encode_inner(
                 w.put(*backward as u32, 1);
                 w.put(*steps_m2, widths.strip);
             }
-            Rec::Vertex { p, d } => {
+            Rec::Vertex { p, .. } => {
                 stats.new_vertices += 1;
-                if d.iter().all(|c| c.unsigned_abs() <= lim) {
-                    for &c in d {
-                        w.put_signed(c as i32, wr);
-                    }
+                let d = ds.next()?;
+                if d[0].abs() <= lim_t && d[1].abs() <= lim_t && d[2].abs() <= lim_h {
+                    w.put_signed(d[0] as i32, wt);
+                    w.put_signed(d[1] as i32, wt);
+                    w.put_signed(d[2] as i32, wh);
                 } else {
-                    w.put_signed(-(1i32 << (wr - 1)), wr);
-                    w.put(0, wr);
-                    w.put(0, wr);
+                    w.put_signed(-(1i32 << (wt - 1)), wt);
+                    w.put(0, wt);
+                    w.put(0, wh);
                     for k in 0..3 {
                         w.put((p[k] - lo[k]) as u32, widths.base);
                     }
@@ -494,11 +667,11 @@ fn encode_inner(
     let mut out = Vec::new();
     let mut st = BlockStats::default();
     let mut scratch = Scratch::default();
-    decode(&ctx, &mut r, &mut out, &mut st, &mut scratch).ok()?;
+    decode(&ctx, kind, &mut r, &mut out, &mut st, &mut scratch).ok()?;
     if r.position() != bits || !same_triangles(&tris, &out) {
         fail!(11);
     }
-    Some((bytes, bits, counts))
+    Some((bytes, bits, counts, kind))
 }
 
 /// Gives every fan of corners around a vertex (corners joined across the
@@ -554,22 +727,35 @@ fn split_fans(
     split
 }
 
-/// The residual width with the fewest bits, escapes included.
-fn best_residual_width(mags: &[u64], w_base: u32) -> u32 {
-    let mut hist = [0u64; 33];
-    for &m in mags {
-        hist[bit_length(m).min(32) as usize] += 1;
+/// The tangent and height widths with the fewest bits, escapes included;
+/// returns `(bits, w_tangent, w_height)`.
+fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, u32, u32) {
+    // hist[t][h]: vertices whose tangent / height residuals need t / h bits
+    // (a magnitude m fits width w when bit_length(m) < w).
+    let mut hist = vec![[0u64; 33]; 33];
+    for d in ds {
+        let t = bit_length(d[0].unsigned_abs().max(d[1].unsigned_abs())).min(32);
+        let h = bit_length(d[2].unsigned_abs()).min(32);
+        hist[t as usize][h as usize] += 1;
     }
-    let mut best = (u64::MAX, 2u32);
-    for wr in 2..=31u32 {
-        // A magnitude m fits when m <= 2^(wr-1) - 1, i.e. bit_length(m) < wr.
-        let esc: u64 = hist[wr as usize..].iter().sum();
-        let cost = 3 * wr as u64 * mags.len() as u64 + esc * 3 * w_base as u64;
-        if cost < best.0 {
-            best = (cost, wr);
+    let mut best = (u64::MAX, 2u32, 2u32);
+    for wt in 2..=31u32 {
+        for wh in 2..=31u32 {
+            let mut esc = 0u64;
+            for (t, row) in hist.iter().enumerate() {
+                for (h, &c) in row.iter().enumerate() {
+                    if t as u32 >= wt || h as u32 >= wh {
+                        esc += c;
+                    }
+                }
+            }
+            let cost = (2 * wt + wh) as u64 * ds.len() as u64 + esc * 3 * w_base as u64;
+            if cost < best.0 {
+                best = (cost, wt, wh);
+            }
         }
     }
-    best.1
+    best
 }
 
 fn rot_min(t: LatticeTriangle) -> LatticeTriangle {
@@ -610,6 +796,7 @@ fn err(bit: u64, field: &'static str, value: String, expected: &str) -> PayloadE
 /// "must" but the final padding and exact box (the caller's).
 pub(crate) fn decode(
     ctx: &BlockContext,
+    kind: u8,
     r: &mut BitReader,
     out: &mut Vec<LatticeTriangle>,
     stats: &mut BlockStats,
@@ -617,8 +804,8 @@ pub(crate) fn decode(
 ) -> Result<(), PayloadError> {
     let total = ctx.triangle_count as usize;
     let w = ctx.widths;
-    let (wb, wr, ws) = (w.base, w.resid, w.strip);
-    let sentinel = -(1i32 << (wr - 1));
+    let (wb, wt, wh, ws) = (w.base, w.resid, w.index, w.strip);
+    let sentinel = -(1i32 << (wt - 1));
     let lo = ctx.bbox[0];
     sc.pts.clear();
     sc.dummy.clear();
@@ -667,9 +854,9 @@ pub(crate) fn decode(
                     let x = sc.pts.len() as u32;
                     if k == 0 {
                         let vbit = r.position();
-                        let dx = r.get_signed(wr)?;
-                        let dy = r.get_signed(wr)?;
-                        let dz = r.get_signed(wr)?;
+                        let dx = r.get_signed(wt)?;
+                        let dy = r.get_signed(wt)?;
+                        let dz = r.get_signed(wh)?;
                         let p = if dx == sentinel {
                             if dy != 0 || dz != 0 {
                                 return Err(err(
@@ -683,9 +870,9 @@ pub(crate) fn decode(
                             absolute(r, "escape_vertex")?
                         } else {
                             let o = loops.opp[g as usize];
-                            let p = predict(&sc.pts, &sc.dummy, a, b, o, lo);
+                            let f = frame(&sc.pts, &sc.dummy, a, b, o, lo, kind);
                             ctx.check_inside(
-                                [p[0] + dx as i64, p[1] + dy as i64, p[2] + dz as i64],
+                                f.vertex([dx as i64, dy as i64, dz as i64]),
                                 vbit,
                                 "residual",
                             )?
@@ -827,18 +1014,26 @@ mod tests {
 
     fn decode_bytes(
         ctx: &BlockContext,
+        kind: u8,
         bytes: &[u8],
     ) -> Result<Vec<LatticeTriangle>, PayloadError> {
         let buf = padded(bytes.to_vec());
         let mut r = BitReader::new(&buf, bytes.len());
         let mut out = Vec::new();
         let mut st = BlockStats::default();
-        decode(ctx, &mut r, &mut out, &mut st, &mut Scratch::default())?;
+        decode(
+            ctx,
+            kind,
+            &mut r,
+            &mut out,
+            &mut st,
+            &mut Scratch::default(),
+        )?;
         Ok(out)
     }
 
     /// The traversal payloads of an icosphere's blocks, with their contexts.
-    fn sample_blocks() -> Vec<(BlockContext, Vec<u8>, Vec<LatticeTriangle>)> {
+    fn sample_blocks() -> Vec<(BlockContext, u8, Vec<u8>, Vec<LatticeTriangle>)> {
         let m = procedural::icosphere(2);
         let lat = crate::Lattice::new(glam::DVec3::splat(-1.1), 0.01);
         let pts: Vec<LatticePoint> = m.positions.iter().map(|&p| lat.quantize(p)).collect();
@@ -862,22 +1057,22 @@ mod tests {
             let bbox = crate::fast_decode::exact_box(&tris);
             let mut w = BlockWidths::default();
             let mut st = BlockStats::default();
-            let (p, _, _) =
+            let (p, _, _, kind) =
                 encode(block, bbox, &mut w, &mut st).expect("icosphere patches traverse");
             let ctx = BlockContext {
                 triangle_count: tris.len() as u32,
                 bbox,
                 widths: w,
             };
-            out.push((ctx, p, tris));
+            out.push((ctx, kind, p, tris));
         }
         out
     }
 
     #[test]
     fn traversal_roundtrips_the_blocks_triangles() {
-        for (ctx, p, tris) in sample_blocks() {
-            let got = decode_bytes(&ctx, &p).expect("decodes");
+        for (ctx, kind, p, tris) in sample_blocks() {
+            let got = decode_bytes(&ctx, kind, &p).expect("decodes");
             assert!(same_triangles(&tris, &got));
         }
     }
@@ -903,14 +1098,17 @@ mod tests {
         let bbox = crate::fast_decode::exact_box(&tris);
         let mut w = BlockWidths::default();
         let mut st = BlockStats::default();
-        let (bytes, _, c) = encode(&strips, bbox, &mut w, &mut st).expect("traverses");
+        let (bytes, _, c, kind) = encode(&strips, bbox, &mut w, &mut st).expect("traverses");
         assert_eq!(c.components, 2);
         let ctx = BlockContext {
             triangle_count: 3,
             bbox,
             widths: w,
         };
-        assert!(same_triangles(&tris, &decode_bytes(&ctx, &bytes).unwrap()));
+        assert!(same_triangles(
+            &tris,
+            &decode_bytes(&ctx, kind, &bytes).unwrap()
+        ));
     }
 
     proptest! {
@@ -922,46 +1120,48 @@ mod tests {
         #[test]
         fn arbitrary_payloads_never_panic(
             bytes in proptest::collection::vec(any::<u8>(), 0..300),
-            wb in 0u32..=12, wr in 2u32..=31, ws in 0u32..=16, count in 1u32..200,
+            wb in 0u32..=12, wr in 2u32..=31, wh in 2u32..=31, ws in 0u32..=16, count in 1u32..200,
+            kind in 1u8..=3,
         ) {
             let ctx = BlockContext {
                 triangle_count: count,
                 bbox: [[0; 3], [(1 << wb) - 1; 3]],
-                widths: BlockWidths { strip: ws, base: wb, resid: wr, index: 0 },
+                widths: BlockWidths { strip: ws, base: wb, resid: wr, index: wh },
             };
-            let _ = decode_bytes(&ctx, &bytes);
+            let _ = decode_bytes(&ctx, kind, &bytes);
         }
 
         #[test]
         fn flipped_payloads_never_panic(block in 0usize..8, flips in proptest::collection::vec(any::<usize>(), 1..4)) {
             let blocks = sample_blocks();
-            let (ctx, p, _) = &blocks[block % blocks.len()];
+            let (ctx, kind, p, _) = &blocks[block % blocks.len()];
             let mut p = p.clone();
             for f in flips {
                 let n = p.len() * 8;
                 p[(f % n) / 8] ^= 1 << (f % 8);
             }
-            let _ = decode_bytes(ctx, &p);
+            let _ = decode_bytes(ctx, *kind, &p);
         }
     }
 
     #[test]
-    fn analysis_grid() {
+    fn traversal_is_smaller_than_strips_and_every_block_traverses() {
         for m in [procedural::grid(60, 60, 0.01), procedural::icosphere(5)] {
-            let opts = PackOptions::new(0.02)
-                .with_profile(Profile::Compact2)
-                .with_block_triangles(4096);
+            let size = |p: Profile| {
+                let opts = PackOptions::new(0.02)
+                    .with_profile(p)
+                    .with_block_triangles(4096);
+                pack_mesh(&m, &opts, Vec::new()).unwrap().0.len()
+            };
+            let strips = size(Profile::Compact);
             let _ = take_analysis();
-            let (bytes, _, s) = pack_mesh(&m, &opts, Vec::new()).unwrap();
-            let (c, fb, _) = take_analysis();
-            eprintln!(
-                "tris {} bits/tri {:.3} fb {fb} comps {} ops {:?} hist {:?} esc {}",
-                m.triangles.len(),
-                bytes.len() as f64 * 8.0 / m.triangles.len() as f64,
-                c.components,
-                c.ops,
-                &c.resid_hist[..12],
-                s.totals.escapes
+            let traversal = size(Profile::Compact2);
+            let (c, fell_back, _) = take_analysis();
+            assert_eq!(fell_back, 0);
+            assert!(c.components >= 1);
+            assert!(
+                traversal < strips,
+                "compact2 {traversal} B, compact {strips} B"
             );
         }
     }

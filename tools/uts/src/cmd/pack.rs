@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use serde::Serialize;
-use uts_format::pack::{measure_decoded_error, pack_mesh, PackOptions, DEFAULT_BLOCK_TRIANGLES};
+use uts_format::pack::{
+    measure_decoded_error, pack_mesh, PackOptions, DEFAULT_BLOCK_TRIANGLES,
+    DEFAULT_COMPACT2_BLOCK_TRIANGLES,
+};
 use uts_format::{BlockReader, Profile, ViewRecord};
 use uts_view::ObjectSize;
 
@@ -59,9 +62,10 @@ pub struct Args {
     /// zstd transport over the block stream at this level (1..=22).
     #[arg(long, value_name = "LEVEL")]
     pub zstd: Option<i32>,
-    /// Most triangles per block (1..=65535).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_BLOCK_TRIANGLES)]
-    pub block_triangles: u32,
+    /// Most triangles per block (1..=65535); default 1024, 16384 for
+    /// compact2 (whose cost grows with the blocks' borders).
+    #[arg(long, value_name = "N")]
+    pub block_triangles: Option<u32>,
     /// Print the report as one JSON object.
     #[arg(long)]
     pub json: bool,
@@ -196,7 +200,10 @@ pub fn run(args: Args) -> CmdResult {
             ProfileArg::Compact2 => Profile::Compact2,
         })
         .with_m(profile.m)
-        .with_block_triangles(args.block_triangles);
+        .with_block_triangles(args.block_triangles.unwrap_or(match args.profile {
+            ProfileArg::Compact2 => DEFAULT_COMPACT2_BLOCK_TRIANGLES,
+            _ => DEFAULT_BLOCK_TRIANGLES,
+        }));
     if let Some(level) = args.zstd {
         if !(1..=22).contains(&level) {
             return Err(CmdError::Input(format!(
