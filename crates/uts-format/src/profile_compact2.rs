@@ -18,10 +18,10 @@
 //! | code | op | tip `v` | loop after | next gate |
 //! |---|---|---|---|---|
 //! | `0` | C | new vertex (residual follows) | `.. a v b ..` | `a -> v` |
-//! | `10` | R | the vertex after `b` | `.. a v ..` (`b` removed) | `a -> v` |
-//! | `110` | L | the vertex before `a` | `.. v b ..` (`a` removed) | `v -> b` |
-//! | `1110` | E | before `a` = after `b` (loop of 3) | closed | popped |
-//! | `11110` | S | elsewhere on the loop (`dir : 1, steps - 2 : w_split`) | split in two | `a -> v`, `v -> b` pushed |
+//! | `10` | L | the vertex before `a` | `.. v b ..` (`a` removed) | `v -> b` |
+//! | `110` | E | before `a` = after `b` (loop of 3) | closed | popped |
+//! | `1110` | S | elsewhere on the loop (`dir : 1, steps - 2 : w_split`) | split in two | `a -> v`, `v -> b` pushed |
+//! | `11110` | R | the vertex after `b` | `.. a v ..` (`b` removed) | `a -> v` |
 //! | `11111` | D | new dummy vertex (no geometry) | `.. a v b ..` | `a -> v` |
 //!
 //! A component starts with an absolute base triangle and ends when E finds
@@ -49,10 +49,10 @@ pub const MAX_SPLIT_BITS: u32 = 16;
 #[repr(u8)]
 enum Op {
     C = 0,
-    R = 1,
-    L = 2,
-    E = 3,
-    S = 4,
+    L = 1,
+    E = 2,
+    S = 3,
+    R = 4,
     D = 5,
 }
 
@@ -114,23 +114,6 @@ impl Loops {
     }
 }
 
-/// The parallelogram prediction of a new vertex at gate `a -> b` whose
-/// decoded triangle has opposite vertex `o` (format-spec §8.3), from the
-/// real ones among them.
-#[inline]
-fn predict(pts: &[LatticePoint], dummy: &[bool], a: u32, b: u32, o: u32, lo: [i32; 3]) -> [i64; 3] {
-    let (a, b, o) = (a as usize, b as usize, o as usize);
-    match (dummy[a], dummy[b], dummy[o]) {
-        (false, false, false) => {
-            [0, 1, 2].map(|k| pts[a][k] as i64 + pts[b][k] as i64 - pts[o][k] as i64)
-        }
-        (false, false, true) => [0, 1, 2].map(|k| (pts[a][k] as i64 + pts[b][k] as i64) >> 1),
-        (false, true, _) => pts[a].map(|c| c as i64),
-        (true, false, _) => pts[b].map(|c| c as i64),
-        (true, true, _) => lo.map(|c| c as i64),
-    }
-}
-
 /// Predictor of a traversal block (the block kind, record byte 1).
 pub const PRED_PARALLELOGRAM: u8 = 1;
 /// Equilateral apex in the gate triangle's plane.
@@ -178,67 +161,136 @@ fn sat(v: i128) -> i64 {
     v.clamp(i64::MIN as i128 / 4, i64::MAX as i128 / 4) as i64
 }
 
-#[inline]
-fn frame(
-    pts: &[LatticePoint],
-    dummy: &[bool],
+/// The vertices around a gate that a prediction may use (format-spec
+/// §8.3): the gate `a -> b`, the opposite vertex `o` of the decoded triangle
+/// on it, the loop vertex `p` before `a` with the opposite vertex `po` of
+/// the loop edge `p -> a`, and the loop vertex `c` after `b` with the
+/// opposite vertex `co` of the loop edge `b -> c`.
+#[derive(Clone, Copy, Debug)]
+struct Gate {
     a: u32,
     b: u32,
     o: u32,
-    lo: [i32; 3],
-    kind: u8,
-) -> Frame {
-    let real = !dummy[a as usize] && !dummy[b as usize] && !dummy[o as usize];
-    if !real {
-        return Frame {
-            p: predict(pts, dummy, a, b, o, lo),
-            h: 2,
-            n: [0; 3],
-            a: [0; 3],
-            plane: false,
-        };
+    p: u32,
+    po: u32,
+    c: u32,
+    co: u32,
+}
+
+impl Gate {
+    #[inline]
+    fn at(l: &Loops, g: u32) -> Gate {
+        let gn = l.next[g as usize];
+        let pn = l.prev[g as usize];
+        Gate {
+            a: l.vert[g as usize],
+            b: l.vert[gn as usize],
+            o: l.opp[g as usize],
+            p: l.vert[pn as usize],
+            po: l.opp[pn as usize],
+            c: l.vert[l.next[gn as usize] as usize],
+            co: l.opp[gn as usize],
+        }
     }
-    let f = |i: u32| pts[i as usize].map(|x| x as i128);
-    let (a, b, o) = (f(a), f(b), f(o));
-    let sub = |x: [i128; 3], y: [i128; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
-    let cross = |x: [i128; 3], y: [i128; 3]| {
-        [
-            x[1] * y[2] - x[2] * y[1],
-            x[2] * y[0] - x[0] * y[2],
-            x[0] * y[1] - x[1] * y[0],
-        ]
-    };
-    let ab = sub(b, a);
-    let n = cross(ab, sub(o, a));
+}
+
+type V3 = [i128; 3];
+
+#[inline]
+fn sub3(x: V3, y: V3) -> V3 {
+    [x[0] - y[0], x[1] - y[1], x[2] - y[2]]
+}
+
+#[inline]
+fn cross3(x: V3, y: V3) -> V3 {
+    [
+        x[1] * y[2] - x[2] * y[1],
+        x[2] * y[0] - x[0] * y[2],
+        x[0] * y[1] - x[1] * y[0],
+    ]
+}
+
+/// The equilateral apex on edge `a -> b` on the side of `(b - a) x n`.
+#[inline]
+fn apex(a: V3, b: V3, n: V3) -> V3 {
+    let s = isqrt((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) as u128) as i128;
+    if s == 0 {
+        return [0, 1, 2].map(|k| (a[k] + b[k]).div_euclid(2));
+    }
+    let c = cross3(sub3(b, a), n);
+    [0, 1, 2].map(|k| (a[k] + b[k] + round_div(1732 * c[k], 1000 * s)).div_euclid(2))
+}
+
+fn make_frame(p: V3, n: V3, a: V3) -> Frame {
     let mut h = 0;
     for k in 1..3 {
         if n[k].abs() > n[h].abs() {
             h = k;
         }
     }
-    let par = [0, 1, 2].map(|k| a[k] + b[k] - o[k]);
-    let p = if kind == PRED_PARALLELOGRAM {
-        par
-    } else {
-        let s = isqrt((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) as u128) as i128;
-        let eq = if s == 0 {
-            par
-        } else {
-            let c = cross(ab, n);
-            [0, 1, 2].map(|k| (a[k] + b[k] + round_div(1732 * c[k], 1000 * s)).div_euclid(2))
-        };
-        if kind == PRED_EQUILATERAL {
-            eq
-        } else {
-            [0, 1, 2].map(|k| (par[k] + eq[k]).div_euclid(2))
-        }
-    };
     Frame {
         p: p.map(sat),
         h,
         n,
         a,
         plane: n[h] != 0,
+    }
+}
+
+#[inline]
+fn frame(pts: &[LatticePoint], dummy: &[bool], g: Gate, lo: [i32; 3], kind: u8) -> Frame {
+    let real = |i: u32| !dummy[i as usize];
+    let f = |i: u32| pts[i as usize].map(|x| x as i128);
+    // The normal of the decoded triangle (x, y, z) when all three are real.
+    let normal = |x: u32, y: u32, z: u32| {
+        (real(x) && real(y) && real(z)).then(|| cross3(sub3(f(y), f(x)), sub3(f(z), f(x))))
+    };
+    match (real(g.a), real(g.b), real(g.o)) {
+        (true, true, true) => {
+            let (a, b, o) = (f(g.a), f(g.b), f(g.o));
+            let n = cross3(sub3(b, a), sub3(o, a));
+            let par = [0, 1, 2].map(|k| a[k] + b[k] - o[k]);
+            let p = match kind {
+                PRED_PARALLELOGRAM => par,
+                PRED_EQUILATERAL => apex(a, b, n),
+                _ => {
+                    let eq = apex(a, b, n);
+                    [0, 1, 2].map(|k| (par[k] + eq[k]).div_euclid(2))
+                }
+            };
+            make_frame(p, n, a)
+        }
+        (true, true, false) => {
+            // A border triangle: the plane of a decoded neighbour on the loop.
+            let (a, b) = (f(g.a), f(g.b));
+            match normal(g.p, g.a, g.po).or_else(|| normal(g.b, g.c, g.co)) {
+                Some(n) => make_frame(apex(a, b, n), n, a),
+                None => make_frame([0, 1, 2].map(|k| (a[k] + b[k]).div_euclid(2)), [0; 3], a),
+            }
+        }
+        (true, false, _) => {
+            // A border vertex beside `a` through the dummy fan: extrapolate
+            // the border from the loop vertex before `a`, in the plane at `a`.
+            let a = f(g.a);
+            let p = if real(g.p) {
+                let q = f(g.p);
+                [0, 1, 2].map(|k| 2 * a[k] - q[k])
+            } else {
+                a
+            };
+            make_frame(p, normal(g.p, g.a, g.po).unwrap_or([0; 3]), a)
+        }
+        (false, true, _) => {
+            let b = f(g.b);
+            let p = if real(g.c) {
+                let c = f(g.c);
+                [0, 1, 2].map(|k| 2 * b[k] - c[k])
+            } else {
+                b
+            };
+            make_frame(p, normal(g.b, g.c, g.co).unwrap_or([0; 3]), b)
+        }
+        (false, false, _) => make_frame(lo.map(|c| c as i128), [0; 3], [0; 3]),
     }
 }
 
@@ -289,19 +341,21 @@ enum Rec {
     Base([LatticePoint; 3]),
     Op(Op),
     Split { backward: bool, steps_m2: u32 },
-    Vertex { p: LatticePoint, gate: [u32; 3] },
+    Vertex { p: LatticePoint, gate: Gate },
 }
 
 /// Measures of one traversal encoding (for analysis and the block stats).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct TraversalCounts {
-    /// Ops by code: C, R, L, E, S, D.
+    /// Ops by code: C, L, E, S, R, D.
     pub ops: [u64; 6],
     /// Components (base triangles).
     pub components: u64,
     /// Histogram of the largest residual component magnitude, 0..=31 (last
     /// bucket: 31 and more).
     pub resid_hist: [u64; 32],
+    /// Analysis: residual histogram by frame case.
+    pub case_hist: [[u64; 32]; 5],
 }
 
 /// Encodes a block of strips as a traversal payload, or `None` when the
@@ -324,6 +378,9 @@ pub(crate) fn encode(
                 }
                 for k in 0..32 {
                     a.0.resid_hist[k] += c.resid_hist[k];
+                    for j in 0..5 {
+                        a.0.case_hist[j][k] += c.case_hist[j][k];
+                    }
                 }
                 a.2 += bits;
             }
@@ -495,22 +552,29 @@ fn encode_inner(
             let nn = loops.next[gn as usize];
             if !seen[x as usize] {
                 seen[x as usize] = true;
-                let o = loops.opp[g as usize];
                 let op = if dummy[x as usize] { Op::D } else { Op::C };
                 recs.push(Rec::Op(op));
                 counts.ops[op as usize] += 1;
                 if op == Op::C {
-                    let p = predict(&pts, &dummy, a, b, o, lo);
+                    let gate = Gate::at(&loops, g);
                     let q = pts[x as usize];
-                    recs.push(Rec::Vertex {
-                        p: q,
-                        gate: [a, b, o],
-                    });
-                    let f = frame(&pts, &dummy, a, b, o, lo, PRED_EQUILATERAL);
+                    recs.push(Rec::Vertex { p: q, gate });
+                    let f = frame(&pts, &dummy, gate, lo, PRED_EQUILATERAL);
                     let d = f.residual(q);
-                    let m = if f.plane { d[2].unsigned_abs() } else { 31 };
+                    let m = d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
                     counts.resid_hist[m.min(31) as usize] += 1;
-                    let _ = p;
+                    let case = match (
+                        dummy[gate.a as usize],
+                        dummy[gate.b as usize],
+                        dummy[gate.o as usize],
+                    ) {
+                        (false, false, false) => 0,
+                        (false, false, true) => 1,
+                        (false, true, _) => 2,
+                        (true, false, _) => 3,
+                        _ => 4,
+                    };
+                    counts.case_hist[case][m.min(31) as usize] += 1;
                 }
                 let n = loops.push(x, a);
                 loops.opp[g as usize] = b;
@@ -600,9 +664,7 @@ fn encode_inner(
         let ds: Vec<[i64; 3]> = recs
             .iter()
             .filter_map(|r| match r {
-                Rec::Vertex { p, gate } => {
-                    Some(frame(&pts, &dummy, gate[0], gate[1], gate[2], lo, kind).residual(*p))
-                }
+                Rec::Vertex { p, gate } => Some(frame(&pts, &dummy, *gate, lo, kind).residual(*p)),
                 _ => None,
             })
             .collect();
@@ -869,8 +931,7 @@ pub(crate) fn decode(
                             stats.escapes += 1;
                             absolute(r, "escape_vertex")?
                         } else {
-                            let o = loops.opp[g as usize];
-                            let f = frame(&sc.pts, &sc.dummy, a, b, o, lo, kind);
+                            let f = frame(&sc.pts, &sc.dummy, Gate::at(loops, g), lo, kind);
                             ctx.check_inside(
                                 f.vertex([dx as i64, dy as i64, dz as i64]),
                                 vbit,
@@ -891,22 +952,22 @@ pub(crate) fn decode(
                     len += 1;
                     x
                 }
-                1 | 2 if len == 3 => {
+                1 | 4 if len == 3 => {
                     return Err(err(
                         bit,
                         "op",
-                        if k == 1 { "R" } else { "L" }.into(),
+                        if k == 4 { "R" } else { "L" }.into(),
                         "C, E, S or D on a loop of 3 vertices",
                     ))
                 }
-                1 => {
+                4 => {
                     let x = loops.vert[nn as usize];
                     loops.opp[g as usize] = b;
                     loops.link(g, nn);
                     len -= 1;
                     x
                 }
-                2 => {
+                1 => {
                     let x = loops.vert[pn as usize];
                     loops.opp[pn as usize] = a;
                     loops.link(pn, gn);
@@ -914,7 +975,7 @@ pub(crate) fn decode(
                     len -= 1;
                     x
                 }
-                3 => {
+                2 => {
                     if len != 3 {
                         return Err(err(
                             bit,

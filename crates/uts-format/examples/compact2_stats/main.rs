@@ -45,7 +45,7 @@ fn main() {
         c.components
     );
     println!(
-        "ops {} per tri {:.3}: C {:.3} R {:.3} L {:.3} E {:.3} S {:.3} D {:.3}",
+        "ops {} per tri {:.3}: C {:.3} L {:.3} E {:.3} S {:.3} R {:.3} D {:.3}",
         ops,
         ops as f64 / n,
         c.ops[0] as f64 / ops as f64,
@@ -64,5 +64,8 @@ fn main() {
     }
     println!("resid max|c| cdf {line}");
     let _ = bits;
+    for j in 0..5 {
+        println!("case {j}: {:?}", c.case_hist[j]);
+    }
     println!("fails {:?}", uts_format::profile_compact2::take_fails());
 }
