@@ -1,5 +1,5 @@
 //! Encode/decode throughput of the packed format, one core, for the paper
-//! and compact profiles and compact over zstd: the reproducible command
+//! compact and compact2 profiles and both compact profiles over zstd: the reproducible command
 //! behind `scripts/bench_pack_compare.py`.
 //!
 //! ```text
@@ -19,7 +19,9 @@ use std::io::Cursor;
 use std::time::Instant;
 
 use glam::Vec3;
-use uts_format::pack::{measure_decoded_error, pack_mesh, PackOptions};
+use uts_format::pack::{
+    measure_decoded_error, pack_mesh, PackOptions, DEFAULT_COMPACT2_BLOCK_TRIANGLES,
+};
 use uts_format::{BlockReader, DecodedBlock, Profile};
 use uts_mesh::Mesh;
 
@@ -89,6 +91,21 @@ fn main() {
             PackOptions::new(lmax)
                 .with_profile(Profile::Compact)
                 .with_m(m)
+                .with_zstd(19),
+        ),
+        (
+            "compact2",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_m(m)
+                .with_block_triangles(DEFAULT_COMPACT2_BLOCK_TRIANGLES),
+        ),
+        (
+            "compact2+zstd19",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_m(m)
+                .with_block_triangles(DEFAULT_COMPACT2_BLOCK_TRIANGLES)
                 .with_zstd(19),
         ),
     ];

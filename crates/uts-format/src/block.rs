@@ -313,13 +313,27 @@ impl RecordHeader {
                     ));
                 }
                 if KIND_TRAVERSAL.contains(&kind) {
-                    if !(2..=31).contains(&widths.index) {
+                    use profile_compact2::{MAX_BASE_BITS, MAX_RESIDUAL_BITS};
+                    if widths.base > MAX_BASE_BITS {
                         return Err(bad(
-                            "w_height",
-                            43,
-                            widths.index.to_string(),
-                            "2..=31 in a traversal block".into(),
+                            "w_base",
+                            41,
+                            widths.base.to_string(),
+                            format!("0..={MAX_BASE_BITS} in a traversal block"),
                         ));
+                    }
+                    for (at, w, name) in [
+                        (42, widths.resid, "w_tangent"),
+                        (43, widths.index, "w_height"),
+                    ] {
+                        if !(2..=MAX_RESIDUAL_BITS).contains(&w) {
+                            return Err(bad(
+                                name,
+                                at,
+                                w.to_string(),
+                                format!("2..={MAX_RESIDUAL_BITS} in a traversal block"),
+                            ));
+                        }
                     }
                     if widths.strip > profile_compact2::MAX_SPLIT_BITS {
                         return Err(bad(

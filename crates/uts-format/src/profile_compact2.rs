@@ -42,6 +42,11 @@ use crate::strip::LatticeStrip;
 
 /// Format constant: widest `w_split` (steps of an S op along the loop).
 pub const MAX_SPLIT_BITS: u32 = 16;
+/// Format constant: widest `w_base` of a traversal block (its extent is
+/// below 2^15 LSB, so the predictor's products fit 64 bits).
+pub const MAX_BASE_BITS: u32 = 15;
+/// Format constant: widest tangent and height residual of a traversal block.
+pub const MAX_RESIDUAL_BITS: u32 = 16;
 
 /// The ops of the traversal, in code order (code `k`: `k` one bits, then a
 /// zero bit unless `k = 5`).
@@ -127,17 +132,17 @@ pub const PRED_MEAN: u8 = 3;
 struct Frame {
     p: [i64; 3],
     h: usize,
-    n: [i128; 3],
-    a: [i128; 3],
+    n: [i64; 3],
+    a: [i64; 3],
     plane: bool,
 }
 
 /// floor(sqrt(v)).
-fn isqrt(v: u128) -> u128 {
+fn isqrt(v: u64) -> u64 {
     if v == 0 {
         return 0;
     }
-    let mut x = (v as f64).sqrt() as u128;
+    let mut x = ((v as f64).sqrt() as u64).min(u32::MAX as u64);
     while x * x > v {
         x -= 1;
     }
@@ -147,18 +152,20 @@ fn isqrt(v: u128) -> u128 {
     x
 }
 
-/// n / d rounded to nearest, halves away from zero; `d != 0`.
-fn round_div(n: i128, d: i128) -> i128 {
-    let (n, d) = if d < 0 { (-n, -d) } else { (n, d) };
-    if n >= 0 {
-        (2 * n + d) / (2 * d)
+/// n / d rounded to nearest, halves away from zero; `d != 0`, no overflow
+/// for any `n` and `d > i64::MIN`.
+#[inline]
+fn round_div(n: i64, d: i64) -> i64 {
+    let (q, r) = (n / d, n % d);
+    if r.unsigned_abs() >= d.unsigned_abs() - r.unsigned_abs() {
+        if (n < 0) == (d < 0) {
+            q + 1
+        } else {
+            q - 1
+        }
     } else {
-        -((-2 * n + d) / (2 * d))
+        q
     }
-}
-
-fn sat(v: i128) -> i64 {
-    v.clamp(i64::MIN as i128 / 4, i64::MAX as i128 / 4) as i64
 }
 
 /// The vertices around a gate that a prediction may use (format-spec
@@ -194,7 +201,10 @@ impl Gate {
     }
 }
 
-type V3 = [i128; 3];
+/// Integer vectors of the predictor. In a traversal block every decoded
+/// coordinate difference is below 2^15 (`w_base <= 15`) and every residual
+/// below 2^15 (`w_tangent, w_height <= 16`), so no product below overflows.
+type V3 = [i64; 3];
 
 #[inline]
 fn sub3(x: V3, y: V3) -> V3 {
@@ -213,7 +223,8 @@ fn cross3(x: V3, y: V3) -> V3 {
 /// The equilateral apex on edge `a -> b` on the side of `(b - a) x n`.
 #[inline]
 fn apex(a: V3, b: V3, n: V3) -> V3 {
-    let s = isqrt((n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) as u128) as i128;
+    let sq = |x: i64| x.unsigned_abs() * x.unsigned_abs();
+    let s = isqrt(sq(n[0]) + sq(n[1]) + sq(n[2])) as i64;
     if s == 0 {
         return [0, 1, 2].map(|k| (a[k] + b[k]).div_euclid(2));
     }
@@ -229,7 +240,7 @@ fn make_frame(p: V3, n: V3, a: V3) -> Frame {
         }
     }
     Frame {
-        p: p.map(sat),
+        p,
         h,
         n,
         a,
@@ -240,7 +251,7 @@ fn make_frame(p: V3, n: V3, a: V3) -> Frame {
 #[inline]
 fn frame(pts: &[LatticePoint], dummy: &[bool], g: Gate, lo: [i32; 3], kind: u8) -> Frame {
     let real = |i: u32| !dummy[i as usize];
-    let f = |i: u32| pts[i as usize].map(|x| x as i128);
+    let f = |i: u32| pts[i as usize].map(|x| x as i64);
     // The normal of the decoded triangle (x, y, z) when all three are real.
     let normal = |x: u32, y: u32, z: u32| {
         (real(x) && real(y) && real(z)).then(|| cross3(sub3(f(y), f(x)), sub3(f(z), f(x))))
@@ -290,7 +301,7 @@ fn frame(pts: &[LatticePoint], dummy: &[bool], g: Gate, lo: [i32; 3], kind: u8) 
             };
             make_frame(p, normal(g.b, g.c, g.co).unwrap_or([0; 3]), b)
         }
-        (false, false, _) => make_frame(lo.map(|c| c as i128), [0; 3], [0; 3]),
+        (false, false, _) => make_frame(lo.map(|c| c as i64), [0; 3], [0; 3]),
     }
 }
 
@@ -309,8 +320,8 @@ impl Frame {
         }
         let (t1, t2) = self.tangents();
         let n = &self.n;
-        let num = n[t1] * (x1 as i128 - self.a[t1]) + n[t2] * (x2 as i128 - self.a[t2]);
-        sat(self.a[self.h] - round_div(num, n[self.h]))
+        let num = n[t1] * (x1 - self.a[t1]) + n[t2] * (x2 - self.a[t2]);
+        self.a[self.h] - round_div(num, n[self.h])
     }
 
     /// The residual `[d_t1, d_t2, d_h]` of vertex `q`.
@@ -645,6 +656,9 @@ fn encode_inner(
         .max()
         .unwrap_or(0);
     widths.base = bit_length(extent);
+    if widths.base > MAX_BASE_BITS {
+        fail!(14);
+    }
     widths.index = 0;
     widths.strip = recs
         .iter()
@@ -801,8 +815,8 @@ fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, u32, u32) {
         hist[t as usize][h as usize] += 1;
     }
     let mut best = (u64::MAX, 2u32, 2u32);
-    for wt in 2..=31u32 {
-        for wh in 2..=31u32 {
+    for wt in 2..=MAX_RESIDUAL_BITS {
+        for wh in 2..=MAX_RESIDUAL_BITS {
             let mut esc = 0u64;
             for (t, row) in hist.iter().enumerate() {
                 for (h, &c) in row.iter().enumerate() {
