@@ -1,8 +1,9 @@
 //! The test vectors of `format-spec/vectors/`: each `NAME.uts` must be
 //! exactly what the encoder writes for its source mesh, and must decode to
 //! exactly `NAME.json`. Changing a vector means a format version bump.
-//! Regenerate (after a version bump only) with `UTS_WRITE_VECTORS=1 cargo
-//! test -p uts-format --test vectors`.
+//! Vectors of older versions stay as regression vectors and never change;
+//! `UTS_WRITE_VECTORS=1 cargo test -p uts-format --test vectors` writes the
+//! vectors whose files are missing (new ones, after a version bump).
 
 use std::io::Cursor;
 use std::path::PathBuf;
@@ -57,6 +58,24 @@ fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
             spike_grid(),
             PackOptions::new(0.0142).with_profile(Profile::Compact),
         ),
+        // Version 2 (profile compact2).
+        (
+            "icosahedron_compact2",
+            procedural::icosahedron(),
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_block_triangles(8),
+        ),
+        (
+            "icosphere_compact2",
+            procedural::icosphere(2),
+            PackOptions::new(lmax / 4.0).with_profile(Profile::Compact2),
+        ),
+        (
+            "escape_compact2",
+            spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact2),
+        ),
     ]
 }
 
@@ -94,7 +113,7 @@ fn vectors_are_byte_exact_and_decode_to_their_triangles() {
         let (bytes, _, _) = pack_mesh(&mesh, &opts, Vec::new()).unwrap();
         let uts = dir().join(format!("{name}.uts"));
         let json = dir().join(format!("{name}.json"));
-        if write {
+        if write && !uts.exists() {
             std::fs::create_dir_all(dir()).unwrap();
             std::fs::write(&uts, &bytes).unwrap();
             std::fs::write(&json, decoded_json(&bytes)).unwrap();
