@@ -34,7 +34,7 @@ pub const MAX_INDEX_BITS: u32 = 18;
 /// Format constant: block kind (record byte 1) of a strip payload (§6, §7).
 pub const KIND_STRIPS: u8 = 0;
 /// Format constant: block kinds of traversal payloads (profile compact2,
-/// §8): 1 parallelogram, 2 equilateral, 3 mean prediction.
+/// §13): 1 parallelogram, 2 equilateral, 3 mean prediction.
 pub const KIND_TRAVERSAL: std::ops::RangeInclusive<u8> = 1..=3;
 
 /// The per-block bit widths (block header bytes 40..44).
@@ -187,7 +187,8 @@ pub(crate) fn max_payload_bits(h: &Header, kind: u8, triangles: u32, w: &BlockWi
     let per = match (h.profile, kind) {
         (Profile::Paper, _) => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
         (_, 1..=3) => {
-            4 * (6 + w.strip as u64 + 3 * w.resid as u64 + 3 * w.base as u64) + 9 * w.base as u64
+            4 * (6 + w.strip as u64 + 2 * w.resid as u64 + w.index as u64 + 3 * w.base as u64)
+                + 9 * w.base as u64
         }
         _ => w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64),
     };
@@ -426,7 +427,10 @@ pub fn encode_block(
             let strips_payload = profile_compact::encode(strips, bbox, &mut sw, &mut ss);
             let (mut tw, mut ts) = (widths, stats);
             match profile_compact2::encode(strips, bbox, &mut tw, &mut ts) {
-                Some((p, bits, _, pred)) if bits <= strips_payload.1 => {
+                Some((p, bits, _, pred))
+                    if bits <= strips_payload.1
+                        && bits <= max_payload_bits(h, pred, count, &tw) =>
+                {
                     kind = pred;
                     (widths, stats) = (tw, ts);
                     (p, bits)

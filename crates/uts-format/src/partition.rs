@@ -1,7 +1,7 @@
 //! Blocks for the `compact2` profile: connected, compact patches of
 //! triangles grown breadth-first over edge adjacency.
 //!
-//! The traversal payload (format-spec §8) sends every vertex of a block
+//! The traversal payload (format-spec §13) sends every vertex of a block
 //! once, closes each boundary loop of the block with a dummy vertex and
 //! starts every connected component with an absolute base triangle, so its
 //! cost grows with the number of components and the length of the blocks'

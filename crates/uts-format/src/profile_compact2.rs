@@ -1,6 +1,8 @@
-//! The `compact2` profile's traversal payload (format-spec §8, block kind 1):
+//! The `compact2` profile's traversal payload (format-spec §13, block kinds 1..=3):
 //! every vertex of a block sent once, connectivity in about two bits per
-//! triangle, parallelogram prediction, per-block widths.
+//! triangle, prediction in a local frame (two tangent residuals from a
+//! parallelogram, equilateral or mean prediction, one height residual from
+//! the plane of the neighbouring triangle), per-block widths.
 //!
 //! The block's triangles are decoded by an Edgebreaker-style traversal
 //! (Rossignac 1999) over the block's patch. Holes of the patch (its
@@ -10,7 +12,7 @@
 //!
 //! The decoder keeps the boundary of the decoded region as cyclic *loops*
 //! of nodes (a vertex and the vertex opposite the loop edge that starts at
-//! the node, for the parallelogram), a *gate* (the loop edge `a -> b` the next
+//! the node, for the prediction), a *gate* (the loop edge `a -> b` the next
 //! triangle `[b, a, v]` is attached to) and a stack of pending loops. Each
 //! triangle is one *op*, a prefix code read as the number of 1 bits before
 //! the first 0 (at most 5):
@@ -126,7 +128,7 @@ pub const PRED_EQUILATERAL: u8 = 2;
 /// The mean of the two.
 pub const PRED_MEAN: u8 = 3;
 
-/// The local frame of a new vertex (format-spec §8.3): the tangent
+/// The local frame of a new vertex (format-spec §13.4): the tangent
 /// prediction `p`, the height axis `h` (largest component of the gate
 /// triangle's normal `n`) and whether the height comes from the plane.
 struct Frame {
@@ -169,7 +171,7 @@ fn round_div(n: i64, d: i64) -> i64 {
 }
 
 /// The vertices around a gate that a prediction may use (format-spec
-/// §8.3): the gate `a -> b`, the opposite vertex `o` of the decoded triangle
+/// §13.4): the gate `a -> b`, the opposite vertex `o` of the decoded triangle
 /// on it, the loop vertex `p` before `a` with the opposite vertex `po` of
 /// the loop edge `p -> a`, and the loop vertex `c` after `b` with the
 /// opposite vertex `co` of the loop edge `b -> c`.
@@ -868,7 +870,7 @@ fn err(bit: u64, field: &'static str, value: String, expected: &str) -> PayloadE
     }
 }
 
-/// Decodes a traversal payload (format-spec §8) into `out`, checking every
+/// Decodes a traversal payload (format-spec §13) into `out`, checking every
 /// "must" but the final padding and exact box (the caller's).
 pub(crate) fn decode(
     ctx: &BlockContext,
