@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Encode/decode throughput and size of the packed UTS format (paper,
-compact, compact + zstd) beside Draco and meshoptimizer decoders, in the
+compact, compact2, both compact profiles + zstd) beside Draco and meshoptimizer decoders, in the
 same run, on the same machine, one core each.
 
 Usage:
@@ -56,15 +56,15 @@ def main():
                              "encode_tri_per_s": c["encode_tri_per_s"],
                              "decode_bytes_per_s": c["decode_into_tri_per_s"] * 36.0,
                              "max_error_m": c["max_error_m"]})
-        for bits in (11, 14, 16):
+        for bits in (11, 12, 13, 14, 16):
             rows.append(draco(pts, faces, bits, a.reps))
         rows.append(meshopt(pts, faces, 16, a.reps))
         base = next(r for r in rows if r["codec"] == "draco 14-bit")
         print(f"\n{os.path.basename(mesh)}: {len(faces)} triangles, Lmax {a.lmax} m, dl {a.lmax / a.m:.3e} m")
-        print(f"{'codec':<28} {'bits/tri':>9} {'max err m':>10} {'decode Mtri/s':>14} {'x draco14':>10}")
+        print(f"{'codec':<36} {'bits/tri':>9} {'max err m':>10} {'decode Mtri/s':>14} {'x draco14':>10}")
         for r in rows:
             r["decode_vs_draco14"] = r["decode_tri_per_s"] / base["decode_tri_per_s"]
-            print(f"{r['codec']:<28} {r['bits_per_triangle']:>9.3f} {r['max_error_m']:>10.3e} "
+            print(f"{r['codec']:<36} {r['bits_per_triangle']:>9.3f} {r['max_error_m']:>10.3e} "
                   f"{r['decode_tri_per_s'] / 1e6:>14.2f} {r['decode_vs_draco14']:>10.2f}")
         results["runs"].append({"mesh": os.path.basename(mesh), "triangles": int(len(faces)), "lmax_m": a.lmax,
                                 "m": a.m, "rows": rows})

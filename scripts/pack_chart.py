@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Chart of bits per triangle against the measured maximum decoded error:
-the packed UTS format (paper, compact, compact + zstd) for M from 8 to 64 at
-one Lmax, beside Draco at 11/14/16 quantization bits and meshoptimizer
-(16-bit), all measured in the same run on the same subdivided mesh.
+the packed UTS format (paper, compact, compact2, both compact profiles +
+zstd) for M from 8 to 64 at one Lmax, beside Draco at 11 to 16 quantization
+bits and meshoptimizer (16-bit), all measured in the same run on the same
+subdivided mesh.
 
 Usage:
   scripts/pack_chart.py MESH.ply --lmax METRES [--uts PATH] [--out docs/pack_bits_vs_error.png]
@@ -22,6 +23,7 @@ from pack_baselines import draco, meshopt, read_ply  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 M_VALUES = [8, 12, 15, 16, 25, 32, 48, 64]
+DRACO_BITS = (11, 12, 13, 14, 15, 16)
 
 
 def uts_point(uts, mesh, lmax, m, profile, zstd, tmp):
@@ -44,12 +46,13 @@ def main():
     tmp = a.out + ".tmp.uts"
     series = {}
     for name, profile, z in [("uts paper", "paper", None), ("uts compact", "compact", None),
-                             ("uts compact + zstd 19", "compact", 19)]:
+                             ("uts compact + zstd 19", "compact", 19), ("uts compact2", "compact2", None),
+                             ("uts compact2 + zstd 19", "compact2", 19)]:
         series[name] = [uts_point(a.uts, a.mesh, a.lmax, m, profile, z, tmp) for m in M_VALUES]
         print(name, [(p["m"], round(p["bits_per_triangle"], 2)) for p in series[name]], flush=True)
     os.remove(tmp)
     pts, faces = read_ply(a.mesh)
-    series["draco"] = [dict(draco(pts, faces, b, reps=1), bits=b) for b in (11, 14, 16)]
+    series["draco"] = [dict(draco(pts, faces, b, reps=1), bits=b) for b in DRACO_BITS]
     series["meshoptimizer"] = [meshopt(pts, faces, 16, reps=1)]
     print("draco", [(p["bits"], round(p["bits_per_triangle"], 2)) for p in series["draco"]])
 
@@ -58,15 +61,15 @@ def main():
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(8, 5), dpi=120)
-    styles = {"uts paper": "o-", "uts compact": "s-", "uts compact + zstd 19": "^-", "draco": "D--",
-              "meshoptimizer": "*"}
+    styles = {"uts paper": "o-", "uts compact": "s-", "uts compact + zstd 19": "^-", "uts compact2": "v-",
+              "uts compact2 + zstd 19": "P-", "draco": "D--", "meshoptimizer": "*"}
     for name, ps in series.items():
         xs = [p["max_error_m"] for p in ps]
         ys = [p["bits_per_triangle"] for p in ps]
         ax.plot(xs, ys, styles[name], label=name, markersize=7 if name != "meshoptimizer" else 12)
         for p in ps:
             tag = f"M={p['m']}" if "m" in p else (f"{p['bits']} bit" if "bits" in p else "16 bit")
-            if name in ("uts paper", "draco", "meshoptimizer"):
+            if name in ("uts paper", "uts compact2", "draco", "meshoptimizer"):
                 ax.annotate(tag, (p["max_error_m"], p["bits_per_triangle"]), textcoords="offset points",
                             xytext=(4, 4), fontsize=7)
     ax.axhline(16, color="grey", lw=0.8, ls=":")

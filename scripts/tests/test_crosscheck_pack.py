@@ -1,5 +1,5 @@
-"""``uts pack`` / ``uts unpack`` checked by ``crosscheck_pack.py``: both
-profiles on procedural meshes (subdivided first when the build has
+"""``uts pack`` / ``uts unpack`` checked by ``crosscheck_pack.py``: every
+profile on procedural meshes (subdivided first when the build has
 ``uts subdivide``) and on every shared model as it is (long edges take the
 escape path), one Lmax each; and the zstd transport once.
 """
@@ -15,7 +15,7 @@ import pytest
 import uts_common as uc
 from conftest import SHARED_MODELS, failed_checks, lmax_for, require_uts, run_script, shared_model
 
-PROFILES = ("paper", "compact")
+PROFILES = ("paper", "compact", "compact2")
 
 
 def pack_and_check(mesh: Path, lmax: float, profile: str, tmp_path: Path, extra: tuple[str, ...] = ()) -> dict:

@@ -33,9 +33,16 @@ pub const TAG_END: u8 = b'E';
 pub const MAX_INDEX_BITS: u32 = 18;
 /// Format constant: block kind (record byte 1) of a strip payload (§6, §7).
 pub const KIND_STRIPS: u8 = 0;
-/// Format constant: block kinds of traversal payloads (profile compact2,
-/// §13): 1 parallelogram, 2 equilateral, 3 mean prediction.
-pub const KIND_TRAVERSAL: std::ops::RangeInclusive<u8> = 1..=3;
+/// Format constant: the predictor bits of a traversal block's kind
+/// (profile compact2, §13): 1 parallelogram, 2 equilateral, 3 mean
+/// prediction; bits 2..=6 of the kind are `w_escape` (0..=16).
+pub const KIND_PREDICTOR_MASK: u8 = 3;
+
+/// Whether a block kind is a traversal kind (predictor bits non-zero).
+#[inline]
+pub(crate) fn is_traversal(kind: u8) -> bool {
+    kind & KIND_PREDICTOR_MASK != 0
+}
 
 /// The per-block bit widths (block header bytes 40..44).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
@@ -169,7 +176,7 @@ pub(crate) struct RecordHeader {
     pub cos_q: i16,
     pub widths: BlockWidths,
     pub crc: u32,
-    /// Record byte 1: [`KIND_STRIPS`] or [`KIND_TRAVERSAL`].
+    /// Record byte 1: [`KIND_STRIPS`] or a traversal kind (§13).
     pub kind: u8,
 }
 
@@ -184,10 +191,11 @@ fn i16_at(b: &[u8], o: usize) -> i16 {
 /// `payload_bytes` before reading, so memory stays bounded by the header).
 pub(crate) fn max_payload_bits(h: &Header, kind: u8, triangles: u32, w: &BlockWidths) -> u64 {
     let n = h.n_vertex as u64;
-    let per = match (h.profile, kind) {
+    let per = match (h.profile, is_traversal(kind)) {
         (Profile::Paper, _) => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
-        (_, 1..=3) => {
-            4 * (6 + w.strip as u64 + 2 * w.resid as u64 + w.index as u64 + 3 * w.base as u64)
+        (_, true) => {
+            let esc = w.base.max(kind as u32 >> 2) as u64;
+            4 * (6 + w.strip as u64 + 2 * w.resid as u64 + w.index as u64 + 3 * esc)
                 + 9 * w.base as u64
         }
         _ => w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64),
@@ -215,7 +223,11 @@ impl RecordHeader {
         };
         let kind = b[1];
         let kinds_ok = match h.profile {
-            Profile::Compact2 => kind == KIND_STRIPS || KIND_TRAVERSAL.contains(&kind),
+            Profile::Compact2 => {
+                kind == KIND_STRIPS
+                    || (is_traversal(kind)
+                        && (kind >> 2) as u32 <= profile_compact2::MAX_RESIDUAL_BITS)
+            }
             _ => kind == KIND_STRIPS,
         };
         if !kinds_ok {
@@ -223,7 +235,8 @@ impl RecordHeader {
                 "kind",
                 1,
                 kind.to_string(),
-                "0 (strips); 1..=3 (traversal) only in profile compact2".into(),
+                "0 (strips); in profile compact2 also predictor 1..=3 + 4 w_escape (w_escape 0..=16)"
+                    .into(),
             ));
         }
         let triangle_count = u16::from_le_bytes([b[2], b[3]]) as u32;
@@ -313,7 +326,7 @@ impl RecordHeader {
                         "2..=31".into(),
                     ));
                 }
-                if KIND_TRAVERSAL.contains(&kind) {
+                if is_traversal(kind) {
                     use profile_compact2::{MAX_BASE_BITS, MAX_RESIDUAL_BITS};
                     if widths.base > MAX_BASE_BITS {
                         return Err(bad(
@@ -559,7 +572,7 @@ pub(crate) fn decode_block_into(
             &mut out.triangles,
             &mut stats,
         ),
-        (_, 1..=3) => Err(fast_decode::Fallback),
+        (_, k) if is_traversal(k) => Err(fast_decode::Fallback),
         _ => fast_decode::compact(
             &ctx,
             &scratch.payload,
@@ -626,7 +639,9 @@ fn checked_payload(
     };
     match (h.profile, kind) {
         (Profile::Paper, _) => profile_paper::decode(h, ctx, &mut r, triangles, &mut stats),
-        (_, 1..=3) => profile_compact2::decode(ctx, kind, &mut r, triangles, &mut stats, traversal),
+        (_, k) if is_traversal(k) => {
+            profile_compact2::decode(ctx, kind, &mut r, triangles, &mut stats, traversal)
+        }
         _ => profile_compact::decode(ctx, &mut r, triangles, &mut stats),
     }
     .map_err(place)?;

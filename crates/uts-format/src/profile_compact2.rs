@@ -674,7 +674,7 @@ fn encode_inner(
         fail!(10);
     }
     // The predictor, tangent and height widths with the fewest bits.
-    type Choice = (u64, u8, u32, u32, Vec<[i64; 3]>);
+    type Choice = (u64, u8, (u32, u32, u32), Vec<[i64; 3]>);
     let mut best: Option<Choice> = None;
     for kind in [PRED_PARALLELOGRAM, PRED_EQUILATERAL, PRED_MEAN] {
         let ds: Vec<[i64; 3]> = recs
@@ -684,12 +684,13 @@ fn encode_inner(
                 _ => None,
             })
             .collect();
-        let (cost, wt, wh) = best_widths(&ds, widths.base);
+        let (cost, w3) = best_widths(&ds, widths.base);
         if best.as_ref().is_none_or(|b| cost < b.0) {
-            best = Some((cost, kind, wt, wh, ds));
+            best = Some((cost, kind, w3, ds));
         }
     }
-    let (_, kind, wt, wh, ds) = best?;
+    let (_, pred, (wt, wh, we), ds) = best?;
+    let kind = pred | (we as u8) << 2;
     widths.resid = wt;
     widths.index = wh;
     let mut ds = ds.into_iter();
@@ -722,8 +723,14 @@ fn encode_inner(
                     w.put_signed(-(1i32 << (wt - 1)), wt);
                     w.put(0, wt);
                     w.put(0, wh);
-                    for k in 0..3 {
-                        w.put((p[k] - lo[k]) as u32, widths.base);
+                    if we > 0 {
+                        for &c in &d {
+                            w.put_signed(c as i32, we);
+                        }
+                    } else {
+                        for k in 0..3 {
+                            w.put((p[k] - lo[k]) as u32, widths.base);
+                        }
                     }
                     stats.escapes += 1;
                 }
@@ -805,18 +812,30 @@ fn split_fans(
     split
 }
 
-/// The tangent and height widths with the fewest bits, escapes included;
-/// returns `(bits, w_tangent, w_height)`.
-fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, u32, u32) {
+/// The tangent, height and escape widths with the fewest bits, escapes
+/// included; returns `(bits, (w_tangent, w_height, w_escape))`. An escape
+/// carries the residual in `w_escape` bits per component when every
+/// residual fits and that is narrower than `w_base`, else (`w_escape = 0`)
+/// the vertex in absolute `w_base`-bit coordinates.
+fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, (u32, u32, u32)) {
     // hist[t][h]: vertices whose tangent / height residuals need t / h bits
     // (a magnitude m fits width w when bit_length(m) < w).
     let mut hist = vec![[0u64; 33]; 33];
+    let mut widest = 0u64;
     for d in ds {
         let t = bit_length(d[0].unsigned_abs().max(d[1].unsigned_abs())).min(32);
         let h = bit_length(d[2].unsigned_abs()).min(32);
         hist[t as usize][h as usize] += 1;
+        widest = widest.max(d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0));
     }
-    let mut best = (u64::MAX, 2u32, 2u32);
+    let need = bit_length(widest) + 1;
+    let we = if need < w_base && need <= MAX_RESIDUAL_BITS {
+        need
+    } else {
+        0
+    };
+    let esc_bits = 3 * if we > 0 { we } else { w_base } as u64;
+    let mut best = (u64::MAX, (2u32, 2u32, we));
     for wt in 2..=MAX_RESIDUAL_BITS {
         for wh in 2..=MAX_RESIDUAL_BITS {
             let mut esc = 0u64;
@@ -827,9 +846,9 @@ fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, u32, u32) {
                     }
                 }
             }
-            let cost = (2 * wt + wh) as u64 * ds.len() as u64 + esc * 3 * w_base as u64;
+            let cost = (2 * wt + wh) as u64 * ds.len() as u64 + esc * esc_bits;
             if cost < best.0 {
-                best = (cost, wt, wh);
+                best = (cost, (wt, wh, we));
             }
         }
     }
@@ -883,6 +902,7 @@ pub(crate) fn decode(
     let total = ctx.triangle_count as usize;
     let w = ctx.widths;
     let (wb, wt, wh, ws) = (w.base, w.resid, w.index, w.strip);
+    let (pred, we) = (kind & 3, (kind >> 2) as u32);
     let sentinel = -(1i32 << (wt - 1));
     let lo = ctx.bbox[0];
     sc.pts.clear();
@@ -945,9 +965,20 @@ pub(crate) fn decode(
                                 ));
                             }
                             stats.escapes += 1;
-                            absolute(r, "escape_vertex")?
+                            if we == 0 {
+                                absolute(r, "escape_vertex")?
+                            } else {
+                                let ebit = r.position();
+                                let e = [
+                                    r.get_signed(we)? as i64,
+                                    r.get_signed(we)? as i64,
+                                    r.get_signed(we)? as i64,
+                                ];
+                                let f = frame(&sc.pts, &sc.dummy, Gate::at(loops, g), lo, pred);
+                                ctx.check_inside(f.vertex(e), ebit, "escape_residual")?
+                            }
                         } else {
-                            let f = frame(&sc.pts, &sc.dummy, Gate::at(loops, g), lo, kind);
+                            let f = frame(&sc.pts, &sc.dummy, Gate::at(loops, g), lo, pred);
                             ctx.check_inside(
                                 f.vertex([dx as i64, dy as i64, dz as i64]),
                                 vbit,
@@ -1197,9 +1228,10 @@ mod tests {
         #[test]
         fn arbitrary_payloads_never_panic(
             bytes in proptest::collection::vec(any::<u8>(), 0..300),
-            wb in 0u32..=12, wr in 2u32..=31, wh in 2u32..=31, ws in 0u32..=16, count in 1u32..200,
-            kind in 1u8..=3,
+            wb in 0u32..=15, wr in 2u32..=16, wh in 2u32..=16, ws in 0u32..=16, count in 1u32..200,
+            pred in 1u8..=3, we in 0u8..=16,
         ) {
+            let kind = pred | we << 2;
             let ctx = BlockContext {
                 triangle_count: count,
                 bbox: [[0; 3], [(1 << wb) - 1; 3]],

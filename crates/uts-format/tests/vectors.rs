@@ -22,6 +22,14 @@ fn spike_grid() -> Mesh {
     m
 }
 
+/// A smaller spike: its residual needs more bits than the block's residual
+/// widths but fewer than `w_base` (the escape carries an offset).
+fn low_spike_grid() -> Mesh {
+    let mut m = procedural::grid(8, 6, 0.01);
+    m.positions[30].z = 0.03;
+    m
+}
+
 /// (name, source mesh, options) of every vector.
 fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
     let ico = procedural::icosahedron();
@@ -74,6 +82,11 @@ fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
         (
             "escape_compact2",
             spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact2),
+        ),
+        (
+            "escape_offset_compact2",
+            low_spike_grid(),
             PackOptions::new(0.0142).with_profile(Profile::Compact2),
         ),
     ]
