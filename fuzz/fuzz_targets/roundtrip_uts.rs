@@ -42,10 +42,10 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let mesh = Mesh::new(positions, triangles);
-    let profile = if opts[1] & 1 == 0 {
-        Profile::Paper
-    } else {
-        Profile::Compact
+    let profile = match opts[1] % 3 {
+        0 => Profile::Paper,
+        1 => Profile::Compact,
+        _ => Profile::Compact2,
     };
     let m = 2.0 + (opts[2] % 63) as f64;
     let lmax = 0.5 + opts[3] as f64;
