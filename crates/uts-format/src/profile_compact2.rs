@@ -369,6 +369,9 @@ pub struct TraversalCounts {
     pub resid_hist: [u64; 32],
     /// Analysis: residual histogram by frame case.
     pub case_hist: [[u64; 32]; 5],
+    /// Payload bits by what they carry: base vertices, op codes, split
+    /// steps, vertex residuals, escaped vertices.
+    pub bits: [u64; 5],
 }
 
 /// Encodes a block of strips as a traversal payload, or `None` when the
@@ -386,6 +389,9 @@ pub(crate) fn encode(
         match &r {
             Some((_, bits, c, _)) => {
                 a.0.components += c.components;
+                for k in 0..5 {
+                    a.0.bits[k] += c.bits[k];
+                }
                 for k in 0..6 {
                     a.0.ops[k] += c.ops[k];
                 }
@@ -698,6 +704,14 @@ fn encode_inner(
     let lim_h = (1i64 << (wh - 1)) - 1;
     let mut w = BitWriter::new();
     for r in &recs {
+        let before = w.bit_len();
+        let cat = match r {
+            Rec::Base(_) => 0,
+            Rec::Op(_) => 1,
+            Rec::Split { .. } => 2,
+            Rec::Vertex { .. } => 3,
+        };
+        let escapes_before = stats.escapes;
         match r {
             Rec::Base(vs) => {
                 for v in vs {
@@ -736,6 +750,12 @@ fn encode_inner(
                 }
             }
         }
+        let cat = if stats.escapes > escapes_before {
+            4
+        } else {
+            cat
+        };
+        counts.bits[cat] += w.bit_len() - before;
     }
     stats.strips = counts.components as u32;
     let bits = w.bit_len();
@@ -1222,9 +1242,8 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
 
-        /// Any payload and widths end in triangles or an error, never a
-        /// panic, and a bit flip of a valid payload never decodes to the
-        /// same triangles silently with a different length.
+        /// Any payload, kind and widths (in their header ranges) end in
+        /// triangles or an error, never a panic or an endless loop.
         #[test]
         fn arbitrary_payloads_never_panic(
             bytes in proptest::collection::vec(any::<u8>(), 0..300),
@@ -1240,6 +1259,8 @@ mod tests {
             let _ = decode_bytes(&ctx, kind, &bytes);
         }
 
+        /// Bit flips of valid payloads (with the CRC bypassed) end in
+        /// triangles or an error, never a panic.
         #[test]
         fn flipped_payloads_never_panic(block in 0usize..8, flips in proptest::collection::vec(any::<usize>(), 1..4)) {
             let blocks = sample_blocks();

@@ -64,6 +64,14 @@ fn main() {
     }
     println!("resid max|c| cdf {line}");
     let _ = bits;
+    println!(
+        "bits/tri: base {:.3} ops {:.3} split {:.3} residual {:.3} escaped {:.3}",
+        c.bits[0] as f64 / n,
+        c.bits[1] as f64 / n,
+        c.bits[2] as f64 / n,
+        c.bits[3] as f64 / n,
+        c.bits[4] as f64 / n
+    );
     for j in 0..5 {
         println!("case {j}: {:?}", c.case_hist[j]);
     }
