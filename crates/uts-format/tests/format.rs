@@ -298,14 +298,17 @@ proptest! {
     #[test]
     fn random_edits_of_a_valid_file_never_panic(edits in proptest::collection::vec((any::<usize>(), any::<u8>()), 1..8), cut in any::<usize>()) {
         for p in [Profile::Compact, Profile::Compact2] {
-            let mut bytes = small_file(p);
+            let original = small_file(p);
+            let mut bytes = original.clone();
             for &(i, v) in &edits {
                 let n = bytes.len();
                 bytes[i % n] = v;
             }
             let n = bytes.len();
             bytes.truncate(n - cut % 16);
-            prop_assert!(decode_all(&bytes).is_err());
+            if bytes != original {
+                prop_assert!(decode_all(&bytes).is_err());
+            }
         }
     }
 
