@@ -132,6 +132,18 @@ impl<'a> BitReader<'a> {
         Ok((word & mask) as u32)
     }
 
+    /// The next 32 bits without consuming them; bits past the end of the
+    /// payload read as the buffer's zero padding (use [`BitReader::get`] to
+    /// consume, which checks the end).
+    #[inline]
+    pub fn peek32(&self) -> u32 {
+        let byte = ((self.pos >> 3) as usize).min(self.len_bits as usize / 8);
+        let shift = (self.pos & 7) as u32;
+        let mut w = [0u8; 8];
+        w.copy_from_slice(&self.buf[byte..byte + 8]);
+        (u64::from_le_bytes(w) >> shift) as u32
+    }
+
     /// Reads a signed (two's complement) field of `1..=32` bits.
     #[inline]
     pub fn get_signed(&mut self, width: u32) -> Result<i32, OutOfBits> {

@@ -74,6 +74,9 @@ impl Op {
     }
 }
 
+/// The decoder's coordinates of a dummy vertex (never a valid coordinate).
+const DUMMY_POINT: LatticePoint = [i32::MIN; 3];
+
 /// Marker of "no vertex" in node and vertex tables.
 const NONE: u32 = u32::MAX;
 
@@ -958,10 +961,9 @@ pub(crate) fn decode(
         let mut len = 3u32;
         loop {
             let bit = r.position();
-            let mut k = 0u32;
-            while k < 5 && r.get(1)? == 1 {
-                k += 1;
-            }
+            // The op: the number of 1 bits before the first 0, at most 5.
+            let k = r.peek32().trailing_ones().min(5);
+            r.get(if k == 5 { 5 } else { k + 1 })?;
             let gn = loops.next[g as usize];
             let a = loops.vert[g as usize];
             let b = loops.vert[gn as usize];
@@ -1009,7 +1011,7 @@ pub(crate) fn decode(
                         sc.dummy.push(false);
                         stats.new_vertices += 1;
                     } else {
-                        sc.pts.push([0; 3]);
+                        sc.pts.push(DUMMY_POINT);
                         sc.dummy.push(true);
                     }
                     let n = loops.push(x, a);
@@ -1052,7 +1054,7 @@ pub(crate) fn decode(
                         ));
                     }
                     let x = loops.vert[pn as usize];
-                    emit(out, &sc.pts, &sc.dummy, [b, a, x], total, bit)?;
+                    emit(out, &sc.pts, [b, a, x], total, bit)?;
                     match sc.stack.pop() {
                         Some((ng, nl)) => {
                             g = ng;
@@ -1101,7 +1103,7 @@ pub(crate) fn decode(
                     x
                 }
             };
-            emit(out, &sc.pts, &sc.dummy, [b, a, x], total, bit)?;
+            emit(out, &sc.pts, [b, a, x], total, bit)?;
         }
     }
     Ok(())
@@ -1111,12 +1113,12 @@ pub(crate) fn decode(
 fn emit(
     out: &mut Vec<LatticeTriangle>,
     pts: &[LatticePoint],
-    dummy: &[bool],
     t: [u32; 3],
     total: usize,
     bit: u64,
 ) -> Result<(), PayloadError> {
-    if dummy[t[0] as usize] || dummy[t[1] as usize] || dummy[t[2] as usize] {
+    let tri = t.map(|i| pts[i as usize]);
+    if tri[0][0] == DUMMY_POINT[0] || tri[1][0] == DUMMY_POINT[0] || tri[2][0] == DUMMY_POINT[0] {
         return Ok(());
     }
     if out.len() >= total {
@@ -1127,7 +1129,7 @@ fn emit(
             "no more than triangle_count real triangles",
         ));
     }
-    out.push(t.map(|i| pts[i as usize]));
+    out.push(tri);
     Ok(())
 }
 
