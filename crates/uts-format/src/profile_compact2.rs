@@ -173,45 +173,6 @@ fn round_div(n: i64, d: i64) -> i64 {
     }
 }
 
-/// Rounded division ([`round_div`]) of several numerators by one positive
-/// divisor `d` with one hardware division: the reciprocal
-/// `m = floor((2^64 - 1) / d)` gives a quotient estimate at most 2 below
-/// the true one, which is then corrected exactly. The same results as
-/// [`round_div`] for `|n| < 2^62`.
-struct ByDivisor {
-    d: u64,
-    m: u64,
-}
-
-impl ByDivisor {
-    #[inline]
-    fn new(d: i64) -> ByDivisor {
-        debug_assert!(d > 0);
-        let d = d as u64;
-        ByDivisor { d, m: u64::MAX / d }
-    }
-
-    #[inline]
-    fn round_div(&self, n: i64) -> i64 {
-        let a = n.unsigned_abs();
-        let mut q = ((a as u128 * self.m as u128) >> 64) as u64;
-        let mut r = a - q * self.d;
-        while r >= self.d {
-            q += 1;
-            r -= self.d;
-        }
-        // Halves away from zero.
-        if r >= self.d - r {
-            q += 1;
-        }
-        if n < 0 {
-            -(q as i64)
-        } else {
-            q as i64
-        }
-    }
-}
-
 /// The vertices around a gate that a prediction may use (format-spec
 /// §13.4): the gate `a -> b`, the opposite vertex `o` of the decoded triangle
 /// on it, the loop vertex `p` before `a` with the opposite vertex `po` of
@@ -273,8 +234,7 @@ fn apex(a: V3, b: V3, n: V3) -> V3 {
         return [0, 1, 2].map(|k| (a[k] + b[k]).div_euclid(2));
     }
     let c = cross3(sub3(b, a), n);
-    let by = ByDivisor::new(1000 * s);
-    [0, 1, 2].map(|k| (a[k] + b[k] + by.round_div(1732 * c[k])).div_euclid(2))
+    [0, 1, 2].map(|k| (a[k] + b[k] + round_div(1732 * c[k], 1000 * s)).div_euclid(2))
 }
 
 fn make_frame(p: V3, n: V3, a: V3) -> Frame {
@@ -1283,14 +1243,6 @@ mod tests {
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
-
-        /// The reciprocal division gives exactly the rounded quotient.
-        #[test]
-        fn reciprocal_division_is_exact(n in -(1i64 << 61)..(1i64 << 61), d in 1i64..(1i64 << 40), small in -5000i64..5000) {
-            for n in [n, small, n / 3, d / 2, -(d / 2), d, -d] {
-                prop_assert_eq!(ByDivisor::new(d).round_div(n), round_div(n, d), "n {} d {}", n, d);
-            }
-        }
 
         /// Any payload, kind and widths (in their header ranges) end in
         /// triangles or an error, never a panic or an endless loop.
