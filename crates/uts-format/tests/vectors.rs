@@ -1,8 +1,9 @@
 //! The test vectors of `format-spec/vectors/`: each `NAME.uts` must be
 //! exactly what the encoder writes for its source mesh, and must decode to
 //! exactly `NAME.json`. Changing a vector means a format version bump.
-//! Regenerate (after a version bump only) with `UTS_WRITE_VECTORS=1 cargo
-//! test -p uts-format --test vectors`.
+//! Vectors of older versions stay as regression vectors and never change;
+//! `UTS_WRITE_VECTORS=1 cargo test -p uts-format --test vectors` writes the
+//! vectors whose files are missing (new ones, after a version bump).
 
 use std::io::Cursor;
 use std::path::PathBuf;
@@ -18,6 +19,14 @@ fn dir() -> PathBuf {
 fn spike_grid() -> Mesh {
     let mut m = procedural::grid(4, 3, 0.01);
     m.positions[7].z = 0.2;
+    m
+}
+
+/// A smaller spike: its residual needs more bits than the block's residual
+/// widths but fewer than `w_base` (the escape carries an offset).
+fn low_spike_grid() -> Mesh {
+    let mut m = procedural::grid(8, 6, 0.01);
+    m.positions[30].z = 0.03;
     m
 }
 
@@ -57,6 +66,29 @@ fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
             spike_grid(),
             PackOptions::new(0.0142).with_profile(Profile::Compact),
         ),
+        // Version 2 (profile compact2).
+        (
+            "icosahedron_compact2",
+            procedural::icosahedron(),
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_block_triangles(8),
+        ),
+        (
+            "icosphere_compact2",
+            procedural::icosphere(2),
+            PackOptions::new(lmax / 4.0).with_profile(Profile::Compact2),
+        ),
+        (
+            "escape_compact2",
+            spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact2),
+        ),
+        (
+            "escape_offset_compact2",
+            low_spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact2),
+        ),
     ]
 }
 
@@ -94,7 +126,7 @@ fn vectors_are_byte_exact_and_decode_to_their_triangles() {
         let (bytes, _, _) = pack_mesh(&mesh, &opts, Vec::new()).unwrap();
         let uts = dir().join(format!("{name}.uts"));
         let json = dir().join(format!("{name}.json"));
-        if write {
+        if write && !uts.exists() {
             std::fs::create_dir_all(dir()).unwrap();
             std::fs::write(&uts, &bytes).unwrap();
             std::fs::write(&json, decoded_json(&bytes)).unwrap();
