@@ -5,18 +5,24 @@
 //!    scheme's curve makes a piece's chord longer than the target, `n_e`
 //!    grows until none is. Counts depend only on the edge, so both of its
 //!    triangles agree.
-//! 2. **Exact prediction**: each triangle yields `B + 2 I - 2` triangles
-//!    ([`crate::tessellate::predicted_triangles`]); their sum is checked
-//!    against the limit before any output is allocated. Midpoint fix-ups
-//!    (counted in the report) add two triangles each.
-//! 3. **Edge points** are evaluated once per edge in canonical order (from
-//!    the lower vertex index, parameter `i / n_e`) and stored once; every
-//!    triangle that uses the edge refers to the same vertex. The triangle
-//!    recomputes the same points with the same function and arguments for
-//!    its own measurements, which gives bitwise the same values.
-//! 4. **Triangles** are tessellated in fixed chunks of [`CHUNK`] input
-//!    triangles, in parallel waves, and appended in chunk order: the output
-//!    is the same for any thread count.
+//! 2. **Refusal before the output is built**: an area lower bound on the
+//!    output count, linear in the input, is checked first (an absurd Lmax
+//!    is refused at once, "at least N"). Each triangle's spacing is the
+//!    lattice spacing over the larger of its edges' stretch and its
+//!    interior's ([`interior_stretch`]).
+//! 3. **Triangles** are tessellated in fixed chunks of [`CHUNK`] input
+//!    triangles, in parallel waves, kept in chunk order: the output is the
+//!    same for any thread count. The running count is exact; once it
+//!    passes the limit the remaining chunks are only counted, not kept, so
+//!    the refusal names the exact count ("exactly N") without the memory
+//!    ever holding more than the limit. Otherwise the exact total sizes the
+//!    output, which is filled once: input vertices, the edge points
+//!    (evaluated once per edge in canonical order, from the lower vertex
+//!    index, parameter `i / n_e`, and stored once; every triangle that uses
+//!    the edge refers to the same vertex and recomputes the same points
+//!    with the same function and arguments for its own measurements, which
+//!    gives bitwise the same values), then each chunk's points and
+//!    triangles, each chunk freed once copied.
 //!
 //! Vertex order of the output: the welded input vertices, then edge points
 //! by edge (sorted by endpoints), then interior points by triangle.
@@ -30,13 +36,13 @@ use uts_mesh::Mesh;
 
 use crate::normals::{edge_data, Prepared};
 use crate::scheme::{edge_point, interior_point, EdgeData, Scheme, TriCtx};
-use crate::tessellate::{predicted_triangles, ring_starts, tessellate, Flat, Tess};
+use crate::tessellate::{ring_starts, tessellate, Choice, Flat, Tess};
 use crate::{GenStats, Progress, SubdivError};
 
 /// Input triangles per chunk (the unit of parallel work and of ordering).
 pub const CHUNK: usize = 256;
 /// Interior lattice spacing as a fraction of the target edge length.
-pub const LATTICE_SPACING: f64 = 0.93;
+pub const LATTICE_SPACING: f64 = 0.99;
 /// Largest split count of one edge.
 pub const MAX_EDGE_COUNT: u32 = 1 << 20;
 
@@ -105,14 +111,6 @@ pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
     }
 }
 
-struct ChunkOut {
-    points: Vec<Vec3>,
-    tris: Vec<[u32; 3]>,
-    folds: u64,
-    fixups: u64,
-    zipped: u64,
-}
-
 /// Runs the adaptive subdivision of a prepared mesh.
 ///
 /// # Errors
@@ -165,25 +163,6 @@ pub fn run(
             .fold(1.0f64, |m, &e| m.max(plans[e as usize].stretch));
         LATTICE_SPACING / s
     };
-    let counts_of = |t: usize| prep.edges.tri_edges[t].map(|e| plans[e as usize].count);
-    let corners = |t: usize| tris[t].map(|i| prep.positions[i as usize]);
-    let (predicted, _interior_pred): (u64, u64) = (0..tris.len())
-        .into_par_iter()
-        .map(|t| {
-            let flat = Flat::new(&corners(t), target);
-            let p = predicted_triangles(&flat, counts_of(t), h_of(t));
-            let b: u64 = counts_of(t).iter().map(|&c| c as u64).sum();
-            (p, (p + 2).saturating_sub(b) / 2)
-        })
-        .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
-    if predicted > max_triangles {
-        return Err(SubdivError::TooManyTriangles {
-            predicted,
-            exact: true,
-            limit: max_triangles,
-            lmax_m,
-        });
-    }
     // Edge point offsets.
     let nv0 = prep.positions.len() as u64;
     let mut offsets = Vec::with_capacity(plans.len());
@@ -192,25 +171,88 @@ pub fn run(
         offsets.push(acc);
         acc += (p.count as u64 - 1) * p.curves as u64;
     }
-    let vertices_pred = acc + _interior_pred;
-    if vertices_pred >= FLAG as u64 {
-        return Err(SubdivError::TooManyVertices {
-            count: vertices_pred,
-        });
+    if acc >= FLAG as u64 {
+        return Err(SubdivError::TooManyVertices { count: acc });
     }
     let plan_s = t0.elapsed().as_secs_f64();
     let t1 = Instant::now();
-
-    let slack = |n: u64| n + n / 64 + 4096;
-    let mut positions: Vec<Vec3> = Vec::with_capacity(slack(vertices_pred) as usize);
-    positions.extend(prep.mesh.positions.iter().copied());
+    let ctx = Ctx {
+        prep,
+        plans: &plans,
+        offsets: &offsets,
+        scheme,
+        target,
+    };
+    // Tessellate in fixed chunks, in parallel waves, kept in chunk order.
+    // The running total is exact; once it passes the limit, the rest is
+    // only counted (nothing kept), so the refusal names the exact count
+    // and memory never holds more than the limit.
+    let n_chunks = tris.len().div_ceil(CHUNK);
+    let wave = (rayon::current_num_threads() * 4).max(1);
+    let mut chunks: Vec<ChunkOut> = Vec::with_capacity(n_chunks);
+    let mut stats = GenStats {
+        cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
+        plan_s,
+        ..GenStats::default()
+    };
+    let (mut total_t, mut total_p) = (0u64, 0u64);
+    let mut count_only = false;
+    let done = AtomicU64::new(0);
+    for w0 in (0..n_chunks).step_by(wave) {
+        let keep = !count_only;
+        let outs: Vec<ChunkOut> = (w0..(w0 + wave).min(n_chunks))
+            .into_par_iter()
+            .map_init(Scratch::default, |sc, c| {
+                let r = c * CHUNK..((c + 1) * CHUNK).min(tris.len());
+                let n = r.len() as u64;
+                let o = ctx.chunk(r, &h_of, keep, sc);
+                done.fetch_add(n, Ordering::Relaxed);
+                o
+            })
+            .collect();
+        for o in outs {
+            total_t += o.n_tris;
+            total_p += o.n_points;
+            stats.folds += o.folds;
+            stats.fixup_points += o.fixups;
+            stats.zipped_triangles += o.zipped;
+            if !count_only {
+                chunks.push(o);
+            }
+        }
+        if total_t > max_triangles && !count_only {
+            count_only = true;
+            chunks = Vec::new();
+        }
+        if let Some(p) = progress {
+            p(done.load(Ordering::Relaxed) as f64 / tris.len().max(1) as f64);
+        }
+    }
+    stats.predicted_triangles = total_t;
+    if count_only {
+        return Err(SubdivError::TooManyTriangles {
+            predicted: total_t,
+            exact: true,
+            limit: max_triangles,
+            lmax_m,
+        });
+    }
+    let vertices = acc + total_p;
+    if vertices >= FLAG as u64 {
+        return Err(SubdivError::TooManyVertices { count: vertices });
+    }
+    // The output at its exact size: input vertices, edge points (evaluated
+    // once per edge, in place), then every chunk's points and triangles,
+    // each chunk freed once copied.
+    let mut positions: Vec<Vec3> = Vec::with_capacity(vertices as usize);
+    positions.extend_from_slice(&prep.mesh.positions);
     positions.resize(acc as usize, Vec3::ZERO);
     {
-        let edge_slots = &mut positions[nv0 as usize..];
-        let mut rest: &mut [Vec3] = edge_slots;
+        let mut rest: &mut [Vec3] = &mut positions[nv0 as usize..];
         let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
         for p in &plans {
-            let (a, b) = rest.split_at_mut(((p.count - 1) * p.curves as u32) as usize);
+            let (a, b) =
+                std::mem::take(&mut rest).split_at_mut(((p.count - 1) * p.curves as u32) as usize);
             slices.push(a);
             rest = b;
         }
@@ -227,171 +269,227 @@ pub fn run(
                 }
             });
     }
-
-    let done = AtomicU64::new(0);
-    let n_chunks = tris.len().div_ceil(CHUNK);
-    let wave = (rayon::current_num_threads() * 4).max(1);
-    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(slack(predicted) as usize);
-    let mut stats = GenStats {
-        predicted_triangles: predicted,
-        cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
-        plan_s,
-        ..GenStats::default()
-    };
-    let ctx = Ctx {
-        prep,
-        plans: &plans,
-        offsets: &offsets,
-        scheme,
-        target,
-        nv0: nv0 as u32,
-    };
-    for w0 in (0..n_chunks).step_by(wave) {
-        let outs: Vec<ChunkOut> = (w0..(w0 + wave).min(n_chunks))
-            .into_par_iter()
-            .map(|c| {
-                let r = c * CHUNK..((c + 1) * CHUNK).min(tris.len());
-                let o = ctx.chunk(r.clone(), &h_of);
-                done.fetch_add(r.len() as u64, Ordering::Relaxed);
-                o
-            })
-            .collect();
-        for o in outs {
-            let base = positions.len() as u64;
-            if base + o.points.len() as u64 >= FLAG as u64 {
-                return Err(SubdivError::TooManyVertices {
-                    count: base + o.points.len() as u64,
-                });
-            }
-            positions.extend_from_slice(&o.points);
-            triangles.extend(o.tris.iter().map(|t| {
-                t.map(|i| {
-                    if i & FLAG != 0 {
-                        (i & !FLAG) + base as u32
-                    } else {
-                        i
-                    }
-                })
-            }));
-            stats.folds += o.folds;
-            stats.fixup_points += o.fixups;
-            stats.zipped_triangles += o.zipped;
-        }
-        if triangles.len() as u64 > max_triangles.saturating_add(max_triangles / 16 + 1024) {
-            return Err(SubdivError::TooManyTriangles {
-                predicted: triangles.len() as u64,
-                exact: false,
-                limit: max_triangles,
-                lmax_m,
-            });
-        }
-        if let Some(p) = progress {
-            p(done.load(Ordering::Relaxed) as f64 / tris.len().max(1) as f64);
-        }
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(total_t as usize);
+    for o in chunks {
+        let base = positions.len() as u32;
+        positions.extend_from_slice(&o.points);
+        triangles.extend(
+            o.tris
+                .iter()
+                .map(|t| t.map(|i| if i & FLAG != 0 { (i & !FLAG) + base } else { i })),
+        );
     }
     stats.generate_s = t1.elapsed().as_secs_f64();
     Ok((Mesh::new(positions, triangles), stats))
 }
 
+/// One chunk's output: interior points and triangles (interior points
+/// flagged with [`FLAG`], numbered within the chunk).
+struct ChunkOut {
+    points: Vec<Vec3>,
+    tris: Vec<[u32; 3]>,
+    n_tris: u64,
+    n_points: u64,
+    folds: u64,
+    fixups: u64,
+    zipped: u64,
+}
+
+/// Per-thread buffers.
+#[derive(Default)]
+struct Scratch {
+    probe: Vec<DVec3>,
+    tess: Tess,
+    ring_p: Vec<DVec3>,
+    ring_id: Vec<u32>,
+    ring_b: Vec<[f64; 3]>,
+}
+
+/// Level of the probe grid of [`interior_stretch`] (at most).
+pub const PROBE_LEVEL: u32 = 6;
+
+/// How much the scheme's map stretches the triangle's interior: the largest
+/// ratio of mapped 3D chord to flat length over the edges of a barycentric
+/// probe grid (level up to [`PROBE_LEVEL`], no finer than the largest edge
+/// count). The edge counts already cover the sides; this catches patches
+/// that bulge more inside than along their edges.
+pub fn interior_stretch(
+    flat: &Flat,
+    counts: [u32; 3],
+    unit_m: f64,
+    eval: &dyn Fn([f64; 3]) -> DVec3,
+    probe: &mut Vec<DVec3>,
+) -> f64 {
+    let n = counts
+        .iter()
+        .copied()
+        .max()
+        .unwrap_or(1)
+        .clamp(1, PROBE_LEVEL);
+    if n < 2 {
+        return 1.0;
+    }
+    probe.clear();
+    // Nodes (i, j) with i + j <= n, row by row.
+    for j in 0..=n {
+        for i in 0..=(n - j) {
+            let bc = [
+                (n - i - j) as f64 / n as f64,
+                i as f64 / n as f64,
+                j as f64 / n as f64,
+            ];
+            probe.push(eval(bc));
+        }
+    }
+    let row = |j: u32| -> usize { (0..j).map(|r| (n - r + 1) as usize).sum() };
+    let id = |i: u32, j: u32| row(j) + i as usize;
+    // Flat lengths of the three edge directions of the grid, metres.
+    let q = flat.q;
+    let dl = [q[1] - q[0], q[2] - q[0], q[2] - q[1]].map(|d| d.length() * unit_m / n as f64);
+    let mut s = 1.0f64;
+    for j in 0..n {
+        for i in 0..(n - j) {
+            let a = probe[id(i, j)];
+            let pairs = [(probe[id(i + 1, j)], dl[0]), (probe[id(i, j + 1)], dl[1])];
+            for (b, l) in pairs {
+                if l > 0.0 {
+                    s = s.max(a.distance(b) / l);
+                }
+            }
+            let (b, c) = (probe[id(i + 1, j)], probe[id(i, j + 1)]);
+            if dl[2] > 0.0 {
+                s = s.max(b.distance(c) / dl[2]);
+            }
+        }
+    }
+    if s.is_finite() {
+        s
+    } else {
+        1.0
+    }
+}
+
+#[derive(Clone, Copy)]
 struct Ctx<'a> {
     prep: &'a Prepared,
     plans: &'a [EdgePlan],
+    /// Output index of each edge's first point (empty during the plan).
     offsets: &'a [u64],
     scheme: Scheme,
     target: f64,
-    nv0: u32,
 }
 
 impl Ctx<'_> {
-    fn chunk(
-        &self,
-        range: std::ops::Range<usize>,
-        h_of: &(dyn Fn(usize) -> f64 + Sync),
-    ) -> ChunkOut {
-        let mut out = ChunkOut {
-            points: Vec::new(),
-            tris: Vec::new(),
-            folds: 0,
-            fixups: 0,
-            zipped: 0,
-        };
-        let mut tess = Tess::default();
-        let mut ring_p: Vec<DVec3> = Vec::new();
-        let mut ring_id: Vec<u32> = Vec::new();
-        let mut ring_b: Vec<[f64; 3]> = Vec::new();
+    /// Tessellates input triangle `t` into `sc.tess` (ring in `sc.ring_*`;
+    /// ring ids only once `offsets` is set).
+    fn tessellate(&self, t: usize, h: f64, sc: &mut Scratch) -> Choice {
         let prep = self.prep;
-        for t in range {
-            let tri = prep.mesh.triangles[t];
-            let te = prep.edges.tri_edges[t];
-            let p = tri.map(|i| prep.positions[i as usize]);
-            let n = prep.corner_normals[t];
-            let mut reversed = [false; 3];
-            let mut side = [0usize; 3];
-            let mut counts = [0u32; 3];
-            for k in 0..3 {
-                let e = &prep.edges.edges[te[k] as usize];
-                reversed[k] = tri[k] != e.v[0];
-                let plan = &self.plans[te[k] as usize];
-                side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
-                    1
-                } else {
-                    0
-                };
-                counts[k] = plan.count;
-            }
-            let ctx = TriCtx {
-                p,
-                n,
-                edges: te.map(|e| &self.plans[e as usize].data),
-                reversed,
-                side,
+        let tri = prep.mesh.triangles[t];
+        let te = prep.edges.tri_edges[t];
+        let p = tri.map(|i| prep.positions[i as usize]);
+        let n = prep.corner_normals[t];
+        let mut reversed = [false; 3];
+        let mut side = [0usize; 3];
+        let mut counts = [0u32; 3];
+        for k in 0..3 {
+            let e = &prep.edges.edges[te[k] as usize];
+            reversed[k] = tri[k] != e.v[0];
+            let plan = &self.plans[te[k] as usize];
+            side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
+                1
+            } else {
+                0
             };
-            ring_p.clear();
-            ring_id.clear();
-            ring_b.clear();
-            for k in 0..3 {
-                let plan = &self.plans[te[k] as usize];
-                let cnt = plan.count;
-                ring_p.push(p[k]);
-                ring_id.push(tri[k]);
-                let mut bc = [0.0; 3];
-                bc[k] = 1.0;
-                ring_b.push(bc);
-                for i in 1..cnt {
-                    let ic = if reversed[k] { cnt - i } else { i };
-                    let tc = ic as f64 / cnt as f64;
-                    ring_p.push(edge_point(self.scheme, &plan.data, side[k], tc));
-                    ring_id.push(
+            counts[k] = plan.count;
+        }
+        let ctx = TriCtx {
+            p,
+            n,
+            edges: te.map(|e| &self.plans[e as usize].data),
+            reversed,
+            side,
+        };
+        sc.ring_p.clear();
+        sc.ring_id.clear();
+        sc.ring_b.clear();
+        let with_ids = !self.offsets.is_empty();
+        for k in 0..3 {
+            let plan = &self.plans[te[k] as usize];
+            let cnt = plan.count;
+            sc.ring_p.push(p[k]);
+            let mut bc = [0.0; 3];
+            bc[k] = 1.0;
+            sc.ring_b.push(bc);
+            if with_ids {
+                sc.ring_id.push(tri[k]);
+            }
+            for i in 1..cnt {
+                let ic = if reversed[k] { cnt - i } else { i };
+                let tc = ic as f64 / cnt as f64;
+                sc.ring_p
+                    .push(edge_point(self.scheme, &plan.data, side[k], tc));
+                if with_ids {
+                    sc.ring_id.push(
                         (self.offsets[te[k] as usize]
                             + (side[k] as u64) * (cnt as u64 - 1)
                             + (ic as u64 - 1)) as u32,
                     );
-                    let s = i as f64 / cnt as f64;
-                    let mut bc = [0.0; 3];
-                    bc[k] = 1.0 - s;
-                    bc[(k + 1) % 3] = s;
-                    ring_b.push(bc);
                 }
+                let s = i as f64 / cnt as f64;
+                let mut bc = [0.0; 3];
+                bc[k] = 1.0 - s;
+                bc[(k + 1) % 3] = s;
+                sc.ring_b.push(bc);
             }
-            debug_assert_eq!(ring_starts(counts)[2] + counts[2], ring_p.len() as u32);
-            let flat = Flat::new(&p, self.target);
-            let scheme = self.scheme;
-            let eval = |b: [f64; 3]| interior_point(scheme, &ctx, b);
-            tessellate(
-                &flat,
-                counts,
-                h_of(t),
-                &ring_p,
-                &eval,
-                self.target,
-                &mut tess,
-            );
+        }
+        debug_assert_eq!(ring_starts(counts)[2] + counts[2], sc.ring_p.len() as u32);
+        let flat = Flat::new(&p, self.target);
+        let scheme = self.scheme;
+        let eval = |b: [f64; 3]| interior_point(scheme, &ctx, b);
+        let h = h / interior_stretch(&flat, counts, self.target, &eval, &mut sc.probe);
+        tessellate(
+            &flat,
+            counts,
+            h,
+            &sc.ring_p,
+            &eval,
+            self.target,
+            &mut sc.tess,
+        )
+    }
+
+    fn chunk(
+        &self,
+        range: std::ops::Range<usize>,
+        h_of: &(dyn Fn(usize) -> f64 + Sync),
+        keep: bool,
+        sc: &mut Scratch,
+    ) -> ChunkOut {
+        let mut out = ChunkOut {
+            points: Vec::new(),
+            tris: Vec::new(),
+            n_tris: 0,
+            n_points: 0,
+            folds: 0,
+            fixups: 0,
+            zipped: 0,
+        };
+        for t in range {
+            self.tessellate(t, h_of(t), sc);
+            let tess = &sc.tess;
             out.fixups += tess.fixups as u64;
             out.zipped += tess.zipped as u64;
+            out.n_tris += tess.triangles.len() as u64;
+            out.n_points += tess.interior_p.len() as u64;
+            if !keep {
+                continue;
+            }
+            let n = self.prep.corner_normals[t];
+            let nb = sc.ring_p.len() as u32;
             let base = out.points.len() as u32;
-            let nb = ring_p.len() as u32;
             out.points
                 .extend(tess.interior_p.iter().map(|q| q.as_vec3()));
+            let (ring_p, ring_b, ring_id) = (&sc.ring_p, &sc.ring_b, &sc.ring_id);
             for lt in &tess.triangles {
                 let pos = |i: u32| {
                     if i < nb {
@@ -424,7 +522,8 @@ impl Ctx<'_> {
                 }));
             }
         }
-        let _ = self.nv0;
+        out.points.shrink_to_fit();
+        out.tris.shrink_to_fit();
         out
     }
 }

@@ -31,7 +31,6 @@ pub mod normals;
 pub mod phong;
 pub mod pn;
 pub mod pn_aen;
-pub mod point_grid;
 pub mod report;
 pub mod scene;
 pub mod scheme;
@@ -168,6 +167,9 @@ pub enum SubdivError {
         /// How many triangles use it.
         faces: u32,
     },
+    /// A broken internal invariant (a bug, not bad input).
+    #[error("internal error: {0}")]
+    Internal(String),
     /// More vertices than 32-bit indices can hold.
     #[error("the output would need {count} vertices, more than 32-bit indices allow")]
     TooManyVertices {
@@ -192,8 +194,9 @@ pub type Progress<'a> = &'a (dyn Fn(f64) + Sync);
 /// Subdivides `input` until every edge is at most `opts.lmax_m`.
 ///
 /// # Errors
-/// See [`SubdivError`]; the triangle limit is checked on the exact
-/// predicted count before the output is allocated.
+/// See [`SubdivError`]; the triangle limit is checked on an area lower
+/// bound first, then on the exact running count while tessellating (past
+/// the limit nothing more is kept), before the output mesh is built.
 pub fn subdivide(
     input: &Mesh,
     opts: &SubdivOptions,
@@ -262,12 +265,12 @@ pub fn subdivide(
 /// Statistics of the generation stage (shared by the adaptive and Loop paths).
 #[derive(Clone, Debug, Default)]
 pub struct GenStats {
-    /// Output triangles predicted before allocation.
+    /// The exact output count, known before the output mesh is built.
     pub predicted_triangles: u64,
     /// Output triangles whose plane normal points against the parent's
     /// interpolated normal at their centroid.
     pub folds: u64,
-    /// Midpoints inserted where the curved map stretched an interior edge.
+    /// Refinement midpoints inserted where an edge was over the target.
     pub fixup_points: u64,
     /// Input triangles tessellated by the strip fallback.
     pub zipped_triangles: u64,

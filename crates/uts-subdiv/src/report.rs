@@ -26,35 +26,58 @@ pub struct EdgeCounts {
 }
 
 /// Counts unique, boundary and non-manifold edges.
+///
+/// Edges are sorted as packed 64-bit keys, in [`EDGE_PASSES`] passes over
+/// disjoint ranges of their lower vertex index on large meshes, so the
+/// keys held at once take about `24 / EDGE_PASSES` bytes per triangle.
 pub fn edge_counts(mesh: &Mesh) -> EdgeCounts {
-    let mut keys: Vec<u64> = mesh
-        .triangles
-        .par_iter()
-        .flat_map_iter(|t| {
-            (0..3).map(move |k| {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                ((a.min(b) as u64) << 32) | a.max(b) as u64
-            })
-        })
-        .collect();
-    keys.par_sort_unstable();
+    let passes = if mesh.triangles.len() > 1 << 20 {
+        EDGE_PASSES
+    } else {
+        1
+    };
+    edge_counts_in(mesh, passes)
+}
+
+fn edge_counts_in(mesh: &Mesh, passes: u64) -> EdgeCounts {
+    let nv = mesh.positions.len() as u64;
     let mut c = EdgeCounts::default();
-    let mut i = 0;
-    while i < keys.len() {
-        let mut j = i + 1;
-        while j < keys.len() && keys[j] == keys[i] {
-            j += 1;
+    for pass in 0..passes {
+        let lo = nv * pass / passes;
+        let hi = nv * (pass + 1) / passes;
+        let mut keys: Vec<u64> = mesh
+            .triangles
+            .par_iter()
+            .flat_map_iter(|t| {
+                (0..3).filter_map(move |k| {
+                    let (a, b) = (t[k], t[(k + 1) % 3]);
+                    let m = a.min(b) as u64;
+                    (m >= lo && (m < hi || pass + 1 == passes))
+                        .then_some((m << 32) | a.max(b) as u64)
+                })
+            })
+            .collect();
+        keys.par_sort_unstable();
+        let mut i = 0;
+        while i < keys.len() {
+            let mut j = i + 1;
+            while j < keys.len() && keys[j] == keys[i] {
+                j += 1;
+            }
+            c.edges += 1;
+            match j - i {
+                1 => c.boundary_edges += 1,
+                2 => {}
+                _ => c.non_manifold_edges += 1,
+            }
+            i = j;
         }
-        c.edges += 1;
-        match j - i {
-            1 => c.boundary_edges += 1,
-            2 => {}
-            _ => c.non_manifold_edges += 1,
-        }
-        i = j;
     }
     c
 }
+
+/// Passes of [`edge_counts`] on meshes over a million triangles.
+pub const EDGE_PASSES: u64 = 4;
 
 /// The ideal triangle count (19) for area `area_m2` at `lmax_m`
 /// ([`uts_view::ideal_triangle_count`]).
@@ -129,7 +152,8 @@ pub struct SubdivReport {
     pub input_triangles: u64,
     /// Edge counts of the welded input.
     pub input_edges: EdgeCounts,
-    /// Output triangles predicted before allocation.
+    /// The exact output count, checked against the limit before the
+    /// output mesh is built.
     pub predicted_triangles: u64,
     /// Output triangles.
     pub output_triangles: u64,
@@ -174,5 +198,12 @@ mod tests {
         f.triangles.push([a, b, 12]);
         let c = edge_counts(&f);
         assert_eq!((c.non_manifold_edges, c.boundary_edges), (1, 2));
+        // The passes over vertex ranges count the same.
+        for m in [&g, &f, &procedural::torus(1.0, 0.3, 9, 5)] {
+            let one = edge_counts_in(m, 1);
+            for passes in [2, 3, 7] {
+                assert_eq!(edge_counts_in(m, passes), one);
+            }
+        }
     }
 }
