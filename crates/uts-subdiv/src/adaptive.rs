@@ -40,7 +40,7 @@ use crate::tessellate::{ring_starts, tessellate, Choice, Flat, Tess};
 use crate::{GenStats, Progress, SubdivError};
 
 /// Input triangles per chunk (the unit of parallel work and of ordering).
-pub const CHUNK: usize = 256;
+pub const CHUNK: usize = 64;
 /// Interior lattice spacing as a fraction of the target edge length.
 pub const LATTICE_SPACING: f64 = 0.99;
 /// Largest split count of one edge.
@@ -183,13 +183,45 @@ pub fn run(
         scheme,
         target,
     };
-    // Tessellate in fixed chunks, in parallel waves, kept in chunk order.
-    // The running total is exact; once it passes the limit, the rest is
-    // only counted (nothing kept), so the refusal names the exact count
-    // and memory never holds more than the limit.
+    // The output, in order: input vertices, edge points (evaluated once
+    // per edge, in place), then each chunk's points and triangles, appended
+    // wave by wave. The exact size is known only at the end; the buffers
+    // reserve a generous bound (address space only: pages are touched as
+    // they are written), so they are filled without reallocation or a
+    // second copy in all but extreme cases.
+    let cap_t = (3.0 * lower + 4096.0).min(max_triangles as f64 + 4096.0) as usize;
+    let mut positions: Vec<Vec3> = Vec::with_capacity(acc as usize + cap_t / 2);
+    positions.extend_from_slice(&prep.mesh.positions);
+    positions.resize(acc as usize, Vec3::ZERO);
+    {
+        let mut rest: &mut [Vec3] = &mut positions[nv0 as usize..];
+        let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
+        for p in &plans {
+            let (a, b) =
+                std::mem::take(&mut rest).split_at_mut(((p.count - 1) * p.curves as u32) as usize);
+            slices.push(a);
+            rest = b;
+        }
+        slices
+            .into_par_iter()
+            .zip(plans.par_iter())
+            .for_each(|(s, p)| {
+                let n = p.count;
+                for side in 0..p.curves as usize {
+                    for i in 1..n {
+                        s[side * (n as usize - 1) + i as usize - 1] =
+                            edge_point(scheme, &p.data, side, i as f64 / n as f64).as_vec3();
+                    }
+                }
+            });
+    }
+    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(cap_t);
+    // Tessellate in fixed chunks, in parallel waves, appended in chunk
+    // order. The running count is exact; once it passes the limit the
+    // output is dropped and the rest only counted, so the refusal names the
+    // exact count and memory never holds more than the limit.
     let n_chunks = tris.len().div_ceil(CHUNK);
-    let wave = (rayon::current_num_threads() * 4).max(1);
-    let mut chunks: Vec<ChunkOut> = Vec::with_capacity(n_chunks);
+    let wave = (rayon::current_num_threads() * 2).max(1);
     let mut stats = GenStats {
         cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
         plan_s,
@@ -216,13 +248,25 @@ pub fn run(
             stats.folds += o.folds;
             stats.fixup_points += o.fixups;
             stats.zipped_triangles += o.zipped;
+            if acc + total_p >= FLAG as u64 {
+                return Err(SubdivError::TooManyVertices {
+                    count: acc + total_p,
+                });
+            }
             if !count_only {
-                chunks.push(o);
+                let base = positions.len() as u32;
+                positions.extend_from_slice(&o.points);
+                triangles.extend(
+                    o.tris
+                        .iter()
+                        .map(|t| t.map(|i| if i & FLAG != 0 { (i & !FLAG) + base } else { i })),
+                );
             }
         }
         if total_t > max_triangles && !count_only {
             count_only = true;
-            chunks = Vec::new();
+            positions = Vec::new();
+            triangles = Vec::new();
         }
         if let Some(p) = progress {
             p(done.load(Ordering::Relaxed) as f64 / tris.len().max(1) as f64);
@@ -236,48 +280,6 @@ pub fn run(
             limit: max_triangles,
             lmax_m,
         });
-    }
-    let vertices = acc + total_p;
-    if vertices >= FLAG as u64 {
-        return Err(SubdivError::TooManyVertices { count: vertices });
-    }
-    // The output at its exact size: input vertices, edge points (evaluated
-    // once per edge, in place), then every chunk's points and triangles,
-    // each chunk freed once copied.
-    let mut positions: Vec<Vec3> = Vec::with_capacity(vertices as usize);
-    positions.extend_from_slice(&prep.mesh.positions);
-    positions.resize(acc as usize, Vec3::ZERO);
-    {
-        let mut rest: &mut [Vec3] = &mut positions[nv0 as usize..];
-        let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
-        for p in &plans {
-            let (a, b) =
-                std::mem::take(&mut rest).split_at_mut(((p.count - 1) * p.curves as u32) as usize);
-            slices.push(a);
-            rest = b;
-        }
-        slices
-            .into_par_iter()
-            .zip(plans.par_iter())
-            .for_each(|(s, p)| {
-                let n = p.count;
-                for side in 0..p.curves as usize {
-                    for i in 1..n {
-                        s[side * (n as usize - 1) + i as usize - 1] =
-                            edge_point(scheme, &p.data, side, i as f64 / n as f64).as_vec3();
-                    }
-                }
-            });
-    }
-    let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(total_t as usize);
-    for o in chunks {
-        let base = positions.len() as u32;
-        positions.extend_from_slice(&o.points);
-        triangles.extend(
-            o.tris
-                .iter()
-                .map(|t| t.map(|i| if i & FLAG != 0 { (i & !FLAG) + base } else { i })),
-        );
     }
     stats.generate_s = t1.elapsed().as_secs_f64();
     Ok((Mesh::new(positions, triangles), stats))
@@ -522,8 +524,6 @@ impl Ctx<'_> {
                 }));
             }
         }
-        out.points.shrink_to_fit();
-        out.tris.shrink_to_fit();
         out
     }
 }

@@ -45,18 +45,26 @@ fn edge_counts_in(mesh: &Mesh, passes: u64) -> EdgeCounts {
     for pass in 0..passes {
         let lo = nv * pass / passes;
         let hi = nv * (pass + 1) / passes;
-        let mut keys: Vec<u64> = mesh
+        let in_pass = |m: u64| m >= lo && (m < hi || pass + 1 == passes);
+        let key = |t: &[u32; 3], k: usize| {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            ((a.min(b) as u64) << 32) | a.max(b) as u64
+        };
+        // Counted first, so the keys are held once, at their exact size.
+        let n: usize = mesh
             .triangles
             .par_iter()
-            .flat_map_iter(|t| {
-                (0..3).filter_map(move |k| {
-                    let (a, b) = (t[k], t[(k + 1) % 3]);
-                    let m = a.min(b) as u64;
-                    (m >= lo && (m < hi || pass + 1 == passes))
-                        .then_some((m << 32) | a.max(b) as u64)
-                })
-            })
-            .collect();
+            .map(|t| (0..3).filter(|&k| in_pass(key(t, k) >> 32)).count())
+            .sum();
+        let mut keys: Vec<u64> = Vec::with_capacity(n);
+        for t in &mesh.triangles {
+            for k in 0..3 {
+                let e = key(t, k);
+                if in_pass(e >> 32) {
+                    keys.push(e);
+                }
+            }
+        }
         keys.par_sort_unstable();
         let mut i = 0;
         while i < keys.len() {
@@ -77,7 +85,7 @@ fn edge_counts_in(mesh: &Mesh, passes: u64) -> EdgeCounts {
 }
 
 /// Passes of [`edge_counts`] on meshes over a million triangles.
-pub const EDGE_PASSES: u64 = 4;
+pub const EDGE_PASSES: u64 = 8;
 
 /// The ideal triangle count (19) for area `area_m2` at `lmax_m`
 /// ([`uts_view::ideal_triangle_count`]).
