@@ -247,9 +247,15 @@ fn every_shared_model_satisfies_the_invariants() {
             assert_eq!(after.boundary_loops, before.boundary_loops, "{name}");
             assert_eq!(after.components, before.components, "{name}");
         }
+        // The count checked against the limit is the exact output count.
+        assert_eq!(
+            j["predicted_triangles"].as_u64(),
+            j["output_triangles"].as_u64(),
+            "{name}"
+        );
         // Adaptive: the measured ratio to the ideal count (19). The issue's
         // goal is 1.5; what this implementation reaches is in
-        // docs/subdivision.md (1.58-2.08 at diag/1000); 2.2 is the bound held
+        // docs/subdivision.md (1.33-2.05 at diag/1000); 2.2 is the bound held
         // there (the coarser debug-mode Lmax pays more for rounding counts up).
         let ratio = j["output"]["ratio_to_ideal"].as_f64().unwrap();
         let bound = if cfg!(debug_assertions) { 2.5 } else { 2.2 };

@@ -180,8 +180,10 @@ pub fn run(
         prep,
         plans: &plans,
         offsets: &offsets,
+        edge_pts: &[],
         scheme,
         target,
+        nv0,
     };
     // The output, in order: input vertices, edge points (evaluated once
     // per edge, in place), then each chunk's points and triangles, appended
@@ -190,11 +192,9 @@ pub fn run(
     // they are written), so they are filled without reallocation or a
     // second copy in all but extreme cases.
     let cap_t = (3.0 * lower + 4096.0).min(max_triangles as f64 + 4096.0) as usize;
-    let mut positions: Vec<Vec3> = Vec::with_capacity(acc as usize + cap_t / 2);
-    positions.extend_from_slice(&prep.mesh.positions);
-    positions.resize(acc as usize, Vec3::ZERO);
+    let mut edge_pts: Vec<Vec3> = vec![Vec3::ZERO; (acc - nv0) as usize];
     {
-        let mut rest: &mut [Vec3] = &mut positions[nv0 as usize..];
+        let mut rest: &mut [Vec3] = &mut edge_pts;
         let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
         for p in &plans {
             let (a, b) =
@@ -215,6 +215,13 @@ pub fn run(
                 }
             });
     }
+    let mut positions: Vec<Vec3> = Vec::with_capacity(acc as usize + cap_t / 2);
+    positions.extend_from_slice(&prep.mesh.positions);
+    positions.extend_from_slice(&edge_pts);
+    let ctx = Ctx {
+        edge_pts: &edge_pts,
+        ..ctx
+    };
     let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(cap_t);
     // Tessellate in fixed chunks, in parallel waves, appended in chunk
     // order. The running count is exact; once it passes the limit the
@@ -308,12 +315,12 @@ struct Scratch {
 }
 
 /// Level of the probe grid of [`interior_stretch`] (at most).
-pub const PROBE_LEVEL: u32 = 6;
+pub const PROBE_LEVEL: u32 = 4;
 
 /// How much the scheme's map stretches the triangle's interior: the largest
 /// ratio of mapped 3D chord to flat length over the edges of a barycentric
-/// probe grid (level up to [`PROBE_LEVEL`], no finer than the largest edge
-/// count). The edge counts already cover the sides; this catches patches
+/// probe grid (level half the largest edge count, at most
+/// [`PROBE_LEVEL`]; none below level 2). The edge counts already cover the sides; this catches patches
 /// that bulge more inside than along their edges.
 pub fn interior_stretch(
     flat: &Flat,
@@ -375,10 +382,15 @@ pub fn interior_stretch(
 struct Ctx<'a> {
     prep: &'a Prepared,
     plans: &'a [EdgePlan],
-    /// Output index of each edge's first point (empty during the plan).
+    /// Output index of each edge's first point.
     offsets: &'a [u64],
+    /// The edge points as stored in the output (index minus the input
+    /// vertex count); triangles read their ring from here.
+    edge_pts: &'a [Vec3],
     scheme: Scheme,
     target: f64,
+    /// Input vertex count (the first edge point's output index).
+    nv0: u64,
 }
 
 impl Ctx<'_> {
@@ -414,7 +426,6 @@ impl Ctx<'_> {
         sc.ring_p.clear();
         sc.ring_id.clear();
         sc.ring_b.clear();
-        let with_ids = !self.offsets.is_empty();
         for k in 0..3 {
             let plan = &self.plans[te[k] as usize];
             let cnt = plan.count;
@@ -422,21 +433,17 @@ impl Ctx<'_> {
             let mut bc = [0.0; 3];
             bc[k] = 1.0;
             sc.ring_b.push(bc);
-            if with_ids {
-                sc.ring_id.push(tri[k]);
-            }
+            sc.ring_id.push(tri[k]);
             for i in 1..cnt {
                 let ic = if reversed[k] { cnt - i } else { i };
-                let tc = ic as f64 / cnt as f64;
+                // The stored (f32) edge point: both triangles of the edge
+                // measure exactly what the output holds.
+                let id = self.offsets[te[k] as usize]
+                    + (side[k] as u64) * (cnt as u64 - 1)
+                    + (ic as u64 - 1);
+                sc.ring_id.push(id as u32);
                 sc.ring_p
-                    .push(edge_point(self.scheme, &plan.data, side[k], tc));
-                if with_ids {
-                    sc.ring_id.push(
-                        (self.offsets[te[k] as usize]
-                            + (side[k] as u64) * (cnt as u64 - 1)
-                            + (ic as u64 - 1)) as u32,
-                    );
-                }
+                    .push(self.edge_pts[(id - self.nv0) as usize].as_dvec3());
                 let s = i as f64 / cnt as f64;
                 let mut bc = [0.0; 3];
                 bc[k] = 1.0 - s;
