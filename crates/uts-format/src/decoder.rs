@@ -113,26 +113,8 @@ pub(crate) fn read_payload_into<R: Read>(
     Ok(())
 }
 
-/// Parses a block record whose tag byte was already read.
-pub(crate) fn read_block_after_tag<R: Read>(
-    r: &mut R,
-    header: &Header,
-    index: u32,
-    offset: u64,
-) -> Result<DecodedBlock, FormatError> {
-    let mut out = DecodedBlock::empty();
-    read_block_after_tag_into(
-        r,
-        header,
-        index,
-        offset,
-        &mut DecodeScratch::default(),
-        &mut out,
-    )?;
-    Ok(out)
-}
-
-/// [`read_block_after_tag`] into a reused block with reused scratch memory.
+/// Parses a block record whose tag byte was already read, into a reused
+/// block with reused scratch memory.
 pub(crate) fn read_block_after_tag_into<R: Read>(
     r: &mut R,
     header: &Header,
@@ -144,14 +126,28 @@ pub(crate) fn read_block_after_tag_into<R: Read>(
     let mut rh = [0u8; BLOCK_HEADER_BYTES];
     rh[0] = TAG_BLOCK;
     read_full(r, &mut rh[1..], offset + 1, "block header")?;
-    let parsed = RecordHeader::parse(header, &rh, index, offset)?;
+    read_block_after_header_into(r, header, &rh, index, offset, scratch, out)
+}
+
+/// Parses a block record whose header (`rh`, tag byte included) was
+/// already read: reads the payload and decodes it into `out`.
+pub(crate) fn read_block_after_header_into<R: Read>(
+    r: &mut R,
+    header: &Header,
+    rh: &[u8; BLOCK_HEADER_BYTES],
+    index: u32,
+    offset: u64,
+    scratch: &mut DecodeScratch,
+    out: &mut DecodedBlock,
+) -> Result<(), FormatError> {
+    let parsed = RecordHeader::parse(header, rh, index, offset)?;
     read_payload_into(
         r,
         parsed.payload_bytes,
         offset + BLOCK_HEADER_BYTES as u64,
         &mut scratch.payload,
     )?;
-    decode_block_into(header, &parsed, &rh, scratch, index, offset, out)
+    decode_block_into(header, &parsed, rh, scratch, index, offset, out)
 }
 
 /// Which kernel decodes paper payloads in this process: `"avx2"` (x86-64

@@ -5,9 +5,9 @@
 
 use std::io::{Read, Seek, SeekFrom};
 
-use crate::block::{DecodedBlock, TAG_BLOCK, TAG_END};
+use crate::block::{DecodeScratch, DecodedBlock, BLOCK_HEADER_BYTES, TAG_BLOCK, TAG_END};
 use crate::checksum::Crc32;
-use crate::decoder::{read_block_after_tag, read_full};
+use crate::decoder::{read_block_after_header_into, read_full};
 use crate::error::FormatError;
 use crate::header::{Header, Transport, HEADER_BYTES};
 use crate::trailer::{
@@ -20,6 +20,9 @@ pub struct IndexedReader<R: Read + Seek> {
     header: Header,
     totals: Totals,
     index: Vec<IndexEntry>,
+    /// Payload and vertex-list buffers kept between [`IndexedReader::block_into`]
+    /// calls.
+    scratch: DecodeScratch,
 }
 
 fn io(offset: u64) -> impl FnOnce(std::io::Error) -> FormatError {
@@ -157,7 +160,23 @@ impl<R: Read + Seek> IndexedReader<R> {
             header,
             totals,
             index,
+            scratch: DecodeScratch::default(),
         })
+    }
+
+    /// The same reader over `f(r)`, the index kept: e.g. open through a
+    /// `BufReader` (the index is read entry by entry), then decode blocks
+    /// through the bare file (`map_reader(BufReader::into_inner)`), which
+    /// [`IndexedReader::block_into`] reads with two `read` calls of
+    /// exactly the record's bytes instead of copying through a buffer.
+    pub fn map_reader<R2: Read + Seek>(self, f: impl FnOnce(R) -> R2) -> IndexedReader<R2> {
+        IndexedReader {
+            r: f(self.r),
+            header: self.header,
+            totals: self.totals,
+            index: self.index,
+            scratch: self.scratch,
+        }
     }
 
     /// The file header.
@@ -175,8 +194,20 @@ impl<R: Read + Seek> IndexedReader<R> {
         &self.index
     }
 
-    /// Decodes block `i` alone.
+    /// Decodes block `i` alone (a fresh block; see
+    /// [`IndexedReader::block_into`] to reuse one).
     pub fn block(&mut self, i: u32) -> Result<DecodedBlock, FormatError> {
+        let mut b = DecodedBlock::empty();
+        self.block_into(i, &mut b)?;
+        Ok(b)
+    }
+
+    /// Decodes block `i` into `out`, reusing `out`'s triangle buffer and
+    /// the reader's payload buffers: once they have grown to the largest
+    /// block, decoding allocates nothing. Same checks and errors as
+    /// [`IndexedReader::block`]; on an error `out`'s content is
+    /// unspecified.
+    pub fn block_into(&mut self, i: u32, out: &mut DecodedBlock) -> Result<(), FormatError> {
         let e = *self.index.get(i as usize).ok_or_else(|| {
             FormatError::InvalidInput(format!(
                 "block {i} requested, the file has {}",
@@ -186,30 +217,41 @@ impl<R: Read + Seek> IndexedReader<R> {
         self.r
             .seek(SeekFrom::Start(e.offset))
             .map_err(io(e.offset))?;
-        let mut tag = [0u8; 1];
-        read_full(&mut self.r, &mut tag, e.offset, "record tag")?;
-        if tag[0] != TAG_BLOCK {
+        // The tag and the record header in one read, then the payload in
+        // one more: with an unbuffered file, two `read` calls of exactly
+        // the record's bytes (see [`IndexedReader::map_reader`]).
+        let mut rh = [0u8; BLOCK_HEADER_BYTES];
+        read_full(&mut self.r, &mut rh, e.offset, "block header")?;
+        if rh[0] != TAG_BLOCK {
             return Err(FormatError::BadTag {
                 offset: e.offset,
-                tag: tag[0],
+                tag: rh[0],
             });
         }
-        let b = read_block_after_tag(&mut self.r, &self.header, i, e.offset)?;
+        read_block_after_header_into(
+            &mut self.r,
+            &self.header,
+            &rh,
+            i,
+            e.offset,
+            &mut self.scratch,
+            out,
+        )?;
         let want = self
             .index
             .get(i as usize + 1)
             .map_or(self.totals.triangles, |n| n.first_triangle)
             - e.first_triangle;
-        if b.triangles.len() as u64 != want {
+        if out.triangles.len() as u64 != want {
             return Err(FormatError::BadField {
                 structure: "block",
                 block: Some(i),
                 offset: e.offset + 2,
                 field: "triangle_count",
-                value: b.triangles.len().to_string(),
+                value: out.triangles.len().to_string(),
                 expected: format!("{want} (from the index)"),
             });
         }
-        Ok(b)
+        Ok(())
     }
 }

@@ -235,8 +235,9 @@ impl StreamRenderer {
     /// Draws blocks `0..count` on all threads of rayon's pool, each thread
     /// fetching (decoding) its next block itself and drawing it at once,
     /// while it is in the thread's cache: `init` makes a thread's fetch
-    /// state (e.g. an open file with its own index), `fetch(state, i)`
-    /// returns block `i`'s triangles and bounds. Memory: the frame buffer
+    /// state (e.g. an open file with its own index), `fetch(state, i,
+    /// tris)` puts block `i`'s triangles into `tris` (a buffer kept per
+    /// thread, so its capacity is reused) and returns its bounds. Memory: the frame buffer
     /// plus one block per thread. The frame does not depend on the order
     /// or the thread count (atomic-minimum words, exact counter sums).
     /// Not for `reference` (which must keep every triangle; use
@@ -245,7 +246,7 @@ impl StreamRenderer {
     where
         E: Send,
         I: Fn() -> Result<S, E> + Sync,
-        F: Fn(&mut S, usize) -> Result<(Vec<LatticeTriangle>, Option<BlockBounds>), E> + Sync,
+        F: Fn(&mut S, usize, &mut Vec<LatticeTriangle>) -> Result<Option<BlockBounds>, E> + Sync,
     {
         assert!(
             self.opts.method != Method::Reference,
@@ -264,13 +265,14 @@ impl StreamRenderer {
                 let cpu0 = thread_cpu_s();
                 let mut state = init()?;
                 let mut t = Tally::default();
+                let mut tris = Vec::new();
                 loop {
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     if i >= count {
                         break;
                     }
                     let t1 = Instant::now();
-                    let (tris, bounds) = fetch(&mut state, i)?;
+                    let bounds = fetch(&mut state, i, &mut tris)?;
                     let t2 = Instant::now();
                     this.draw_here(&tris, bounds.as_ref(), &mut t);
                     t.decode_s += (t2 - t1).as_secs_f64();

@@ -454,9 +454,11 @@ fn parallel_decode_and_draw_equals_the_sequential_stream() {
                     p.render_parallel(
                         n,
                         || Ok::<(), ()>(()),
-                        |_, i| {
+                        |_, i, out: &mut Vec<LatticeTriangle>| {
                             let (tris, b) = &blocks[(i * 7) % n];
-                            Ok((tris.clone(), Some(*b)))
+                            out.clear();
+                            out.extend_from_slice(tris);
+                            Ok(Some(*b))
                         },
                     )
                     .unwrap();

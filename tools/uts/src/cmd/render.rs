@@ -380,15 +380,26 @@ fn render_pass(
                                 IndexedReader::open(BufReader::new(f))
                                     .map_err(|e| CmdError::Input(format!("{label}: {e}")))
                             })
+                            .map(|reader| {
+                                // Blocks are read by exact-size `read`s on
+                                // the bare file (no copy through a buffer).
+                                (
+                                    reader.map_reader(BufReader::into_inner),
+                                    uts_format::DecodedBlock::empty(),
+                                )
+                            })
                     },
-                    |reader, i| {
-                        let b = reader
-                            .block(i as u32)
+                    |(reader, b), i, tris| {
+                        // Decodes into the thread's reused block, then trades
+                        // triangle buffers with the renderer's: both keep
+                        // their capacity, so a frame allocates per thread,
+                        // not per block.
+                        reader
+                            .block_into(i as u32, b)
                             .map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
-                        largest_seen.fetch_max(
-                            b.triangles.len() as u64,
-                            std::sync::atomic::Ordering::Relaxed,
-                        );
+                        std::mem::swap(&mut b.triangles, tris);
+                        largest_seen
+                            .fetch_max(tris.len() as u64, std::sync::atomic::Ordering::Relaxed);
                         let bounds = BlockBounds {
                             bbox: LatticeBox {
                                 min: b.bbox_lsb[0],
@@ -399,7 +410,7 @@ fn render_pass(
                                 cos_half_angle: b.normal_cone.cos_half_angle,
                             }),
                         };
-                        Ok((b.triangles, Some(bounds)))
+                        Ok(Some(bounds))
                     },
                 )?;
                 let rendered = r.finish();
