@@ -25,7 +25,9 @@ the same mesh and camera, in the same run.
   whole process's user + system time (``cpu_s``: reading, decoding,
   drawing, shading, PNG) and, where the binary reports it, the draw
   stage's CPU seconds (``stats.draw_cpu_s``; triangles per draw
-  CPU-second is the per-core rate); for Embree the Python process's CPU
+  CPU-second is the per-core rate) and the decode + draw threads' CPU
+  seconds (``stats.cpu_s``: ``frame_cpu_s``, ``triangles_per_frame_cpu_s``);
+  for Embree the Python process's CPU
   time around the trace (``trace_cpu_s``) and the build.
 - ``--baseline-bin OLD_UTS``: every uts run is repeated with that binary,
   alternating run by run, so before/after figures come from the same run
@@ -162,6 +164,7 @@ def main() -> int:
                                 "decode_s": sec.get("decode", 0.0),
                                 "cpu_s": (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime),
                                 "draw_cpu_s": st.get("draw_cpu_s") or None,
+                                "frame_cpu_s": st.get("cpu_s") or None,
                                 "children": j.get("children", 0),
                                 "samples_covered": j.get("samples_covered", 0)})
                     for tag, _ in bins:
@@ -171,12 +174,16 @@ def main() -> int:
                         cpu = statistics.median(x["cpu_s"] for x in rs)
                         dc = [x["draw_cpu_s"] for x in rs if x["draw_cpu_s"]]
                         dcpu = statistics.median(dc) if dc else None
+                        fc = [x["frame_cpu_s"] for x in rs if x["frame_cpu_s"]]
+                        fcpu = statistics.median(fc) if fc else None
                         rows.append({"who": m + tag, "threads": t, "supersample": ss, "frame_s": ft,
                                      "decode_and_draw_s": full, "cpu_s": cpu, "draw_cpu_s": dcpu,
                                      "triangles_per_s": n_tris / ft,
                                      "triangles_per_s_decode_and_draw": n_tris / full,
                                      "triangles_per_cpu_s": n_tris / cpu,
                                      "triangles_per_draw_cpu_s": n_tris / dcpu if dcpu else None,
+                                     "frame_cpu_s": fcpu,
+                                     "triangles_per_frame_cpu_s": n_tris / fcpu if fcpu else None,
                                      "vs_embree_prebuilt": e_trace / ft,
                                      "vs_embree_with_build": (e_build + e_trace) / ft,
                                      "runs": rs})

@@ -288,17 +288,27 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 &mut outcome[..len],
             );
             let o = &outcome[..len];
-            let count = |x: u8| o.iter().filter(|&&y| y == x).count() as u64;
-            c.degenerate += count(triangle_pass::DEGENERATE);
-            c.back_culled += count(triangle_pass::BACK);
-            c.near_culled += count(triangle_pass::NEAR);
-            c.offscreen += count(triangle_pass::OFFSCREEN);
-            c.missed += count(triangle_pass::MISSED);
+            // One pass: the outcome counts as eight 8-bit lanes of one word
+            // (a code `x < 8` adds `1 << 8 x`; at most 255 per chunk, so no
+            // lane overflows) and the list of triangles that hit or split.
+            let mut per_code = [0u64; 8];
             let mut m = 0usize;
-            for (k, &x) in o.iter().enumerate() {
-                list[m] = k as u16;
-                m += ((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as usize;
+            for (ci, chunk) in o.chunks(255).enumerate() {
+                let mut lanes = 0u64;
+                for (j, &x) in chunk.iter().enumerate() {
+                    lanes += 1u64 << (8 * (x & 7));
+                    list[m] = (ci * 255 + j) as u16;
+                    m += ((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as usize;
+                }
+                for (code, n) in per_code.iter_mut().enumerate() {
+                    *n += (lanes >> (8 * code)) & 0xff;
+                }
             }
+            c.degenerate += per_code[triangle_pass::DEGENERATE as usize];
+            c.back_culled += per_code[triangle_pass::BACK as usize];
+            c.near_culled += per_code[triangle_pass::NEAR as usize];
+            c.offscreen += per_code[triangle_pass::OFFSCREEN as usize];
+            c.missed += per_code[triangle_pass::MISSED as usize];
             for &k in &list[..m] {
                 let k = k as usize;
                 let t = &pass[k];
