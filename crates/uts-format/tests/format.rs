@@ -205,6 +205,36 @@ fn random_access_gives_the_same_blocks_as_streaming() {
 }
 
 #[test]
+fn reused_blocks_equal_fresh_ones_in_any_order() {
+    // `block_into` into one reused block (buffers grown by a larger block,
+    // then refilled by smaller ones), through a swapped reader, must give
+    // the streamed blocks for every profile.
+    let m = procedural::icosphere(4);
+    for opts in all_options(0.2) {
+        if opts.transport != uts_format::Transport::Raw {
+            continue;
+        }
+        let per_block = opts.max_block_triangles.min(257);
+        let bytes = pack(&m, &opts.clone().with_block_triangles(per_block));
+        let streamed: Vec<_> = BlockReader::open(Cursor::new(&bytes))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        let ir = IndexedReader::open(std::io::BufReader::new(Cursor::new(&bytes))).unwrap();
+        let mut ir = ir.map_reader(std::io::BufReader::into_inner);
+        let n = streamed.len();
+        assert!(n > 3, "{n} blocks");
+        let mut b = uts_format::DecodedBlock::empty();
+        for k in 0..2 * n {
+            let i = (k * 5 + 3) % n;
+            ir.block_into(i as u32, &mut b).unwrap();
+            assert_eq!(b, streamed[i], "block {i}");
+        }
+        assert!(ir.block_into(n as u32, &mut b).is_err());
+    }
+}
+
+#[test]
 fn block_bounds_and_normal_cones_are_conservative() {
     let m = procedural::icosphere(4);
     let bytes = pack(
