@@ -30,7 +30,7 @@
 //! the stack empty; a block is a sequence of components until
 //! `triangle_count` real triangles are decoded.
 //!
-//! The encoder ([`encode`]) returns `None` when the block's patch is not a
+//! The encoder (`encode`) returns `None` when the block's patch is not a
 //! manifold that this traversal covers (a non-manifold vertex, a handle, a
 //! degenerate triangle); the block is then written as a strip payload
 //! (kind 0, [`crate::profile_compact`]).

@@ -337,10 +337,11 @@ pub const CHOICE_ZIP: Choice = 100;
 /// `ring_p` holds the 3D positions of the `B` ring points; `eval` maps
 /// barycentric coordinates of an interior point to 3D; `target_m` is the
 /// longest allowed edge (metres). Three equal counts try the uniform grid
-/// first; otherwise (or when a mapped grid edge is too long) every point
-/// set of [`POINT_SETS`] is triangulated and refined, and the result with
-/// the fewest triangles is kept in `out` (`trial` is scratch). Returns the
-/// pattern used.
+/// first; otherwise (or when a mapped grid edge is too long) the boundary
+/// layer and lattice are triangulated (constrained Delaunay) and refined
+/// until every mapped edge is at most `target_m`; a degenerate triangle, or
+/// one whose triangulation fails, is zipped. The result is left in `out`.
+/// Returns the pattern used.
 #[allow(clippy::too_many_arguments)]
 pub fn tessellate(
     flat: &Flat,
