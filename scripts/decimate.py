@@ -36,9 +36,18 @@ from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 
 
-def decimate(src, dst, ratio, normals="coarse", truth=None, crease_angle_deg=60.0, plain_dst=None):
+PLACEMENTS = ("vertices", "optimal", "projected")
+
+
+def decimate(src, dst, ratio, normals="coarse", truth=None, crease_angle_deg=60.0, plain_dst=None,
+             placement="vertices", normal_radius=0.0):
     """Decimate ``src`` to ``ratio`` of its triangles and save to ``dst``
     (and, without normals and welded, to ``plain_dst`` when given).
+
+    ``placement`` says where a collapsed edge's vertex goes (see the module
+    doc): ``vertices`` (an original vertex), ``optimal`` (the quadric
+    optimum, off the surface) or ``projected`` (the optimum moved to its
+    closest point on the original).
 
     With ``normals="transferred"`` the output is a binary PLY whose vertex
     normals come from ``truth`` (default: ``src``), see the module doc.
@@ -52,13 +61,28 @@ def decimate(src, dst, ratio, normals="coarse", truth=None, crease_angle_deg=60.
         preserveboundary=True,
         preservenormal=True,
         preservetopology=True,
-        optimalplacement=True,
+        optimalplacement=placement != "vertices",
         planarquadric=True,
         qualitythr=0.3,
     )
     ms.meshing_remove_unreferenced_vertices()
+    if placement not in PLACEMENTS:
+        raise ValueError(f"placement must be one of {PLACEMENTS}, got {placement!r}")
     m = ms.current_mesh()
-    stats = {"normals": normals}
+    orig = trimesh.load(truth or src, force="mesh", process=True)
+    tree = cKDTree(orig.triangles_center)
+    h = float(orig.edges_unique_length.mean())
+    v0 = m.vertex_matrix().astype(np.float64)
+    off = np.linalg.norm(closest_points(orig, tree, v0) - v0, axis=1) / h
+    stats = {"normals": normals, "placement": placement,
+             "vertex_offset_max_over_mean_edge": float(off.max()),
+             "vertex_offset_mean_over_mean_edge": float(off.mean())}
+    if placement == "projected":
+        # build the new mesh before the old MeshSet (which owns m) goes
+        proj = ml.Mesh(vertex_matrix=closest_points(orig, tree, v0), face_matrix=m.face_matrix().copy())
+        ms = ml.MeshSet()
+        ms.add_mesh(proj)
+        m = ms.current_mesh()
     if plain_dst:
         ms.save_current_mesh(plain_dst, save_vertex_normal=False)
     if normals == "coarse":
@@ -66,7 +90,7 @@ def decimate(src, dst, ratio, normals="coarse", truth=None, crease_angle_deg=60.
     elif normals == "transferred":
         v = m.vertex_matrix().astype(np.float64)
         f = m.face_matrix().astype(np.int64)
-        pos, nrm, tri, st = transfer_normals(v, f, truth or src, crease_angle_deg)
+        pos, nrm, tri, st = transfer_normals(v, f, truth or src, crease_angle_deg, normal_radius)
         write_ply(dst, pos, nrm, tri)
         stats.update(st)
     else:
@@ -74,51 +98,91 @@ def decimate(src, dst, ratio, normals="coarse", truth=None, crease_angle_deg=60.
     return m.face_number(), stats
 
 
-def transfer_normals(v, f, truth_path, crease_angle_deg):
+def corner_normals(mesh, crease_angle_deg):
+    """Angle-weighted corner normals of ``mesh`` per smoothing group, as
+    ``uts subdivide`` computes them (normals.rs): corners of a vertex are
+    joined across edges whose dihedral angle is at most the crease angle.
+
+    Returns (normals (F, 3, 3), group label of every corner (F, 3)).
+    """
+    f = mesh.faces
+    nf = len(f)
+    adj = mesh.face_adjacency
+    smooth = mesh.face_adjacency_angles <= np.radians(crease_angle_deg)
+    rows, cols = [], []
+    for (f0, f1), (a, b) in zip(adj[smooth], mesh.face_adjacency_edges[smooth]):
+        for vv in (a, b):
+            rows.append(3 * f0 + int(np.flatnonzero(f[f0] == vv)[0]))
+            cols.append(3 * f1 + int(np.flatnonzero(f[f1] == vv)[0]))
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(3 * nf,) * 2)
+    _, lab = connected_components(graph, directed=False)
+    ang = mesh.face_angles.reshape(-1)
+    sums = np.zeros((lab.max() + 1, 3))
+    np.add.at(sums, lab, np.repeat(mesh.face_normals, 3, axis=0) * ang[:, None])
+    n = sums[lab]
+    n /= np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-300)
+    return n.reshape(nf, 3, 3), lab.reshape(nf, 3)
+
+
+def transfer_normals(v, f, truth_path, crease_angle_deg, radius=0.0):
     """Per-corner normals of the coarse mesh (v, f) from the original surface.
+
+    ``radius`` > 0: the normal of each smoothing group is the area-weighted
+    mean over its original faces within ``radius`` times the mean length of
+    the vertex's coarse edges (the original smoothed at the coarse scale);
+    0: the original's interpolated corner normal at the closest point.
 
     Returns split positions, their normals, the re-indexed triangles and
     counts (split vertices, fallbacks).
     """
     orig = trimesh.load(truth_path, force="mesh", process=True)
     orig.merge_vertices(merge_tex=True, merge_norm=True)  # UV seams are not creases
-    fn = orig.face_normals
-    area = orig.area_faces
-    cen = orig.triangles_center
-    tree = cKDTree(cen)
+    cn, lab = corner_normals(orig, crease_angle_deg)
+    tree = cKDTree(orig.triangles_center)
     h = float(orig.edges_unique_length.mean())
-    closest = closest_points(orig, tree, v)
-    cos_thr = np.cos(np.radians(crease_angle_deg))
+    eps = 1e-6 * h
+    closest, cand, dist = closest_points(orig, tree, v, all_candidates=True)
     e1 = v[f[:, 1]] - v[f[:, 0]]
     e2 = v[f[:, 2]] - v[f[:, 0]]
     cf = np.cross(e1, e2)
     cf /= np.maximum(np.linalg.norm(cf, axis=1, keepdims=True), 1e-300)
-    near = [np.array(sorted(tree.query_ball_point(closest[i], 2.0 * h)), dtype=np.int64)
-            for i in range(len(v))]
-    nearest_face = tree.query(closest)[1]
-    # smooth adjacency of the original: faces joined across edges whose
-    # dihedral angle is at most the crease angle
-    adj = orig.face_adjacency[orig.face_adjacency_angles <= np.radians(crease_angle_deg)]
-    graph = coo_matrix((np.ones(len(adj)), (adj[:, 0], adj[:, 1])), shape=(len(fn),) * 2).tocsr()
     pos, nrm = [], []
     tri = np.empty_like(f)
     fallbacks = 0
     split = 0
+    if radius > 0:
+        el = np.linalg.norm(v[f] - v[np.roll(f, -1, axis=1)], axis=2).reshape(-1)
+        esum = np.bincount(f.reshape(-1), weights=el, minlength=len(v)) + \
+            np.bincount(np.roll(f, -1, axis=1).reshape(-1), weights=el, minlength=len(v))
+        ecnt = np.bincount(f.reshape(-1), minlength=len(v)) * 2.0
+        rad = radius * esum / np.maximum(ecnt, 1)
+        adj = orig.face_adjacency[orig.face_adjacency_angles <= np.radians(crease_angle_deg)]
+        sgraph = coo_matrix((np.ones(len(adj)), (adj[:, 0], adj[:, 1])), shape=(len(orig.faces),) * 2).tocsr()
+        area = orig.area_faces
+        fn = orig.face_normals
+        on_vertex = cKDTree(orig.vertices).query(v)[0] <= eps
     for vi in range(len(v)):
-        cand = near[vi]
-        if len(cand) == 0:
-            cand = np.array([nearest_face[vi]])
-            fallbacks += 1
-        ncomp, lab = connected_components(graph[cand][:, cand], directed=False)
-        groups = []
-        for c in range(ncomp):
-            g = cand[lab == c]
-            n = (fn[g] * area[g, None]).sum(axis=0)
-            ln = np.linalg.norm(n)
-            groups.append((area[g].sum(), n / ln if ln > 0 else fn[g[0]]))
-        # groups too small to be a side of a crease (under 5 % of the area) are noise
-        total = sum(a for a, _ in groups)
-        groups = [gn for a, gn in groups if a >= 0.05 * total] or [groups[0][1]]
+        if radius > 0:
+            touch = cand[vi][dist[vi] <= dist[vi].min() + eps]
+            near = np.union1d(np.array(tree.query_ball_point(closest[vi], rad[vi]), dtype=np.int64), touch)
+            ncomp, cl = connected_components(sgraph[near][:, near], directed=False)
+            # the smoothing groups at the vertex: where it is an original
+            # vertex, those of its fan; elsewhere (optimal or projected
+            # placement), every group within the radius holding 5 % of its
+            # area, so that both sides of a crease it lies near are there
+            if on_vertex[vi]:
+                comps = sorted({int(cl[np.searchsorted(near, t)]) for t in touch})
+            else:
+                comps = range(ncomp)
+            groups = []
+            for c in comps:
+                g = near[cl == c]
+                n = (fn[g] * area[g, None]).sum(axis=0)
+                groups.append((area[g].sum(), n / max(np.linalg.norm(n), 1e-300)))
+            total = sum(a for a, _ in groups)
+            groups = [n for a, n in groups if a >= 0.05 * total]
+        else:
+            groups = point_normals(orig, cn, lab, cand[vi], dist[vi], closest[vi], eps)
         out = {}
         corners = np.argwhere(f == vi)
         for t, k in corners:
@@ -137,21 +201,44 @@ def transfer_normals(v, f, truth_path, crease_angle_deg):
     off = np.linalg.norm(closest - v, axis=1) / h
     stats = {"coarse_vertices": int(len(v)), "written_vertices": int(len(pos)),
              "split_vertices": split, "fallback_corners": fallbacks,
-             "vertex_offset_max_over_mean_edge": float(off.max()),
-             "vertex_offset_mean_over_mean_edge": float(off.mean())}
+             "input_vertex_offset_max_over_mean_edge": float(off.max())}
     return pos, np.array(nrm), tri, stats
 
 
-def closest_points(orig, tree, pts, k=32):
+def point_normals(orig, cn, lab, cand, dist, cp, eps):
+    """The original's normal at ``cp`` in each smoothing group that touches
+    it: the interpolated corner normals of the faces at distance
+    ``dist.min() + eps`` (a vertex's fan, an edge's two faces or one face)."""
+    touch = cand[dist <= dist.min() + eps]
+    groups = {}
+    for t in touch:
+        b = trimesh.triangles.points_to_barycentric(orig.triangles[[t]], cp[None, :])[0]
+        b = np.clip(b, 0.0, None)
+        b /= b.sum()
+        key = tuple(sorted(int(x) for x in lab[t][b > 1e-6]))
+        if key not in groups:
+            n = (cn[t] * b[:, None]).sum(axis=0)
+            groups[key] = n / np.linalg.norm(n)
+    # keys that differ only by a vanishing barycentric weight give the same normal
+    out = []
+    for n in groups.values():
+        if all(n @ m < np.cos(np.radians(0.5)) for m in out):
+            out.append(n)
+    return out
+
+
+def closest_points(orig, tree, pts, k=32, all_candidates=False):
     """Closest points of ``pts`` on ``orig``, among the triangles of the k
     nearest face centroids (exact unless a face further than the k-th
-    centroid is closer, which needs faces much larger than their neighbours)."""
+    centroid is closer, which needs faces much larger than their neighbours).
+    With ``all_candidates`` also the candidate faces and their distances."""
     _, cand = tree.query(pts, k=min(k, len(orig.faces)))
     tris = orig.triangles[cand.reshape(-1)]
     cp = trimesh.triangles.closest_point(tris, np.repeat(pts, cand.shape[1], axis=0))
     cp = cp.reshape(len(pts), cand.shape[1], 3)
     d = np.linalg.norm(cp - pts[:, None, :], axis=2)
-    return cp[np.arange(len(pts)), d.argmin(axis=1)]
+    best = cp[np.arange(len(pts)), d.argmin(axis=1)]
+    return (best, cand, d) if all_candidates else best
 
 
 def write_ply(path, pos, nrm, tri):
@@ -181,8 +268,12 @@ def main():
                     help="transferred: the original surface's normals (default); coarse: none in the file")
     ap.add_argument("--crease-angle", type=float, default=60.0,
                     help="degrees; original faces further than this from the coarse face are not averaged (default 60)")
+    ap.add_argument("--placement", choices=PLACEMENTS, default="vertices",
+                    help="where a collapse puts its vertex: vertices (an original vertex, default), "
+                         "optimal (quadric optimum, off the surface), projected (optimum moved onto the original)")
     a = ap.parse_args()
-    n, st = decimate(a.input, a.output, a.ratio, a.normals, crease_angle_deg=a.crease_angle)
+    n, st = decimate(a.input, a.output, a.ratio, a.normals, crease_angle_deg=a.crease_angle,
+                     placement=a.placement)
     print(f"{a.output}: {n} triangles, {st}")
 
 

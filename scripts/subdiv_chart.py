@@ -3,11 +3,15 @@
 and vs time, one point per scheme and tool.
 
 For each model the original is the truth; a coarse version (quadric
-decimation to --ratio of the triangles, scripts/decimate.py) is subdivided
+decimation to --ratio of the triangles, scripts/decimate.py, its vertices
+kept on the original surface: --placement vertices, default; the quadric
+optimum off the surface: optimal; that optimum projected onto the
+original: projected) is subdivided
 to Lmax = diag / --divisor with every uts scheme and with MeshLab's loop,
 butterfly and midpoint refinement (repeated until the longest edge is at
 most Lmax). uts's coarse input carries the original surface's normals
-(--normals transferred, default; MeshLab's schemes use no normals) or
+(--normals transferred, default, smoothed over --normal-radius times
+the coarse edge length; MeshLab's schemes use no normals) or
 none (--normals coarse: uts computes them from the coarse facets). The
 two-sided Hausdorff distance to the original (pymeshlab, distance cap
 lifted) is reported in units of Lmax, with the mean distance over both
@@ -15,7 +19,11 @@ sample sets beside it.
 
     scripts/.venv/bin/python scripts/subdiv_chart.py [--uts PATH] [--data DIR]
         [--models spot.obj fandisk.obj] [--divisor 300] [--normals transferred|coarse]
-        [--png docs/subdiv_chart.png]
+        [--placement vertices|optimal|projected ...] [--normal-radius 0.5] [--crease-angle 20]
+        [--png docs/subdiv_chart.png] [--json docs/subdiv_chart.json]
+
+With several --placement values every model is run once per placement
+(one row of the chart each).
 """
 import argparse
 import json
@@ -31,7 +39,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pymeshlab as ml  # noqa: E402
 
 from bench_subdiv_meshlab import longest_edge, meshlab_refine  # noqa: E402
-from decimate import decimate  # noqa: E402
+from decimate import PLACEMENTS, decimate  # noqa: E402
 
 SCHEMES = ["linear", "pn", "pn-aen", "phong", "arc", "loop"]
 
@@ -48,6 +56,41 @@ def hausdorff(a_path, b_path, diag):
     return max(d1["max"], d2["max"]), (d1["mean"] * n1 + d2["mean"] * n2) / (n1 + n2)
 
 
+def run_model(a, tmp, name, truth, diag, lmax, pl, rows, coarse_info):
+    """Decimate ``name`` with placement ``pl``, subdivide with every scheme
+    and tool, append one row each."""
+    coarse = os.path.join(tmp, f"{name}.{pl}.coarse.ply")  # welded, no normals: MeshLab's input
+    uts_in = os.path.join(tmp, f"{name}.{pl}.coarse-{a.normals}.ply")  # uts's input
+    ntri, st = decimate(truth, uts_in, a.ratio, a.normals, crease_angle_deg=a.crease_angle,
+                        plain_dst=coarse, placement=pl, normal_radius=a.normal_radius)
+    coarse_info[f"{name} {pl}"] = {"triangles": ntri, **st}
+    print(name, json.dumps(coarse_info[f"{name} {pl}"]), flush=True)
+    for s in SCHEMES:
+        out = os.path.join(tmp, f"{name}.{pl}.{s}.ply")
+        t = time.perf_counter()
+        p = subprocess.run(
+            [a.uts, "subdivide", uts_in, "-o", out, "--lmax", repr(lmax), "--scheme", s,
+             "--crease-angle", repr(a.crease_angle), "--json"],
+            capture_output=True, text=True, check=True)
+        wall = time.perf_counter() - t
+        j = json.loads(p.stdout)
+        h, hm = hausdorff(out, truth, diag)
+        rows.append({"model": name, "placement": pl, "tool": "uts " + s, "triangles": j["output_triangles"],
+                     "seconds": wall, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax})
+        print(json.dumps(rows[-1]), flush=True)
+    for tool, filt, kw in [("meshlab midpoint", "meshing_surface_subdivision_midpoint", {}),
+                           ("meshlab loop", "meshing_surface_subdivision_loop", {}),
+                           ("meshlab butterfly", "meshing_surface_subdivision_butterfly", {})]:
+        mls, dt, it = meshlab_refine(coarse, lmax, filt, **kw)
+        out = os.path.join(tmp, f"{name}.{pl}.{tool.replace(' ', '_')}.ply")
+        mls.save_current_mesh(out, save_vertex_normal=False)
+        h, hm = hausdorff(out, truth, diag)
+        rows.append({"model": name, "placement": pl, "tool": tool, "triangles": mls.current_mesh().face_number(),
+                     "seconds": dt, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax,
+                     "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax})
+        print(json.dumps(rows[-1]), flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--uts", default="target/release/uts")
@@ -58,8 +101,14 @@ def main():
     ap.add_argument("--normals", choices=["transferred", "coarse"], default="transferred",
                     help="normals of uts's coarse input: transferred from the original (default) or "
                          "none, computed by uts from the coarse facets (the old chart); see decimate.py")
-    ap.add_argument("--crease-angle", type=float, default=60.0,
-                    help="degrees, for the normal transfer and uts --crease-angle (default 60)")
+    ap.add_argument("--placement", nargs="+", choices=PLACEMENTS, default=["vertices"],
+                    help="where the decimation puts its vertices (decimate.py); several: one chart row each")
+    ap.add_argument("--normal-radius", type=float, default=0.5,
+                    help="transferred normals: mean over the original within this many coarse edge "
+                         "lengths (0: the original's point normal); default 0.5")
+    ap.add_argument("--crease-angle", type=float, default=20.0,
+                    help="degrees: the original's smoothing groups for the normal transfer, and uts "
+                         "--crease-angle (default 20)")
     ap.add_argument("--png", default="docs/subdiv_chart.png")
     ap.add_argument("--json", default="docs/subdiv_chart.json")
     a = ap.parse_args()
@@ -68,49 +117,22 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for name in a.models:
             truth = os.path.join(a.data, name)
-            coarse = os.path.join(tmp, name + ".coarse.ply")  # welded, no normals: MeshLab's input
-            uts_in = os.path.join(tmp, name + f".coarse-{a.normals}.ply")  # uts's input
-            ntri, st = decimate(truth, uts_in, a.ratio, a.normals, crease_angle_deg=a.crease_angle,
-                                plain_dst=coarse)
-            coarse_info[name] = {"triangles": ntri, **st}
-            print(name, json.dumps(coarse_info[name]), flush=True)
             ms = ml.MeshSet()
             ms.load_new_mesh(truth)
             diag = ms.current_mesh().bounding_box().diagonal()
             lmax = diag / a.divisor
-            for s in SCHEMES:
-                out = os.path.join(tmp, f"{name}.{s}.ply")
-                t = time.perf_counter()
-                p = subprocess.run(
-                    [a.uts, "subdivide", uts_in, "-o", out, "--lmax", repr(lmax), "--scheme", s,
-                     "--crease-angle", repr(a.crease_angle), "--json"],
-                    capture_output=True, text=True, check=True)
-                wall = time.perf_counter() - t
-                j = json.loads(p.stdout)
-                h, hm = hausdorff(out, truth, diag)
-                rows.append({"model": name, "tool": "uts " + s, "triangles": j["output_triangles"],
-                             "seconds": wall, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax})
-                print(json.dumps(rows[-1]), flush=True)
-            for tool, filt, kw in [("meshlab midpoint", "meshing_surface_subdivision_midpoint", {}),
-                                   ("meshlab loop", "meshing_surface_subdivision_loop", {}),
-                                   ("meshlab butterfly", "meshing_surface_subdivision_butterfly", {})]:
-                mls, dt, it = meshlab_refine(coarse, lmax, filt, **kw)
-                out = os.path.join(tmp, f"{name}.{tool.replace(' ', '_')}.ply")
-                mls.save_current_mesh(out, save_vertex_normal=False)
-                h, hm = hausdorff(out, truth, diag)
-                rows.append({"model": name, "tool": tool, "triangles": mls.current_mesh().face_number(),
-                             "seconds": dt, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax,
-                             "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax})
-                print(json.dumps(rows[-1]), flush=True)
+            for pl in a.placement:
+                run_model(a, tmp, name, truth, diag, lmax, pl, rows, coarse_info)
     with open(a.json, "w") as f:
-        json.dump({"divisor": a.divisor, "ratio": a.ratio, "normals": a.normals,
+        json.dump({"divisor": a.divisor, "ratio": a.ratio, "normals": a.normals, "placement": a.placement,
+                   "normal_radius": a.normal_radius,
                    "crease_angle_deg": a.crease_angle, "coarse": coarse_info, "rows": rows}, f, indent=1)
-    models = sorted({r["model"] for r in rows})
-    fig, axes = plt.subplots(len(models), 2, figsize=(11, 3.6 * len(models)), squeeze=False)
-    for mi, m in enumerate(models):
+    panels = sorted({(r["model"], r["placement"]) for r in rows})
+    fig, axes = plt.subplots(len(panels), 2, figsize=(11, 3.6 * len(panels)), squeeze=False)
+    for mi, (m, pl) in enumerate(panels):
         for ci, key in enumerate(["triangles", "seconds"]):
             ax = axes[mi][ci]
-            for r in (r for r in rows if r["model"] == m):
+            for r in (r for r in rows if r["model"] == m and r["placement"] == pl):
                 mk = "o" if r["tool"].startswith("uts") else "s"
                 ax.scatter(r[key], r["hausdorff_over_lmax"], marker=mk)
                 ax.annotate(r["tool"], (r[key], r["hausdorff_over_lmax"]), fontsize=7)
@@ -118,7 +140,8 @@ def main():
             ax.set_yscale("log")
             ax.set_xlabel("output triangles" if key == "triangles" else "seconds (wall)")
             ax.set_ylabel("two-sided Hausdorff / Lmax")
-            ax.set_title(f"{m}: coarse {a.ratio:.0%} ({a.normals} normals) -> Lmax = diag/{a.divisor:g}", fontsize=9)
+            ax.set_title(f"{m}: coarse {a.ratio:.0%}, {pl} placement, {a.normals} normals "
+                         f"-> Lmax = diag/{a.divisor:g}", fontsize=9)
     fig.tight_layout()
     fig.savefig(a.png, dpi=110)
     print("wrote", a.png)

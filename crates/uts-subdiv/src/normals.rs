@@ -21,6 +21,10 @@
 //!    perpendicular to `d` (sign towards `nA + nB`). Both sides use the same
 //!    pair, so the crease curve is evaluated identically from both sides,
 //!    and a circular crease (a cylinder's rim) is reproduced as a circle.
+//!    The curve's angle to the chord is capped at the larger of the angles
+//!    the chord makes with the two sides' tangent planes, which the
+//!    crease tangent of a true crease meets exactly; an ill-conditioned
+//!    tangent (shallow crease, cone tip) no longer throws the curve out.
 
 use glam::DVec3;
 use uts_mesh::{weld_by_position, Edges, Mesh};
@@ -254,11 +258,30 @@ pub fn crease_normal(na: DVec3, nb: DVec3, chord: DVec3) -> DVec3 {
     } else {
         m / ml
     };
-    if n.dot(sum) < 0.0 {
-        -n
-    } else {
-        n
+    let n = if n.dot(sum) < 0.0 { -n } else { n };
+    cap_chord_angle(n, c, na.dot(c).abs().max(nb.dot(c).abs()))
+}
+
+/// `n` turned about the chord direction `c` (unit) so that `|c·n|` is at
+/// most `s_max`: the edge curve then leaves the endpoint no steeper than
+/// either side's own tangent plane lets it. The crease tangent `nA × nB`
+/// is ill-conditioned where the two sides are nearly parallel (a shallow
+/// crease with slightly wrong normals: its direction error is the normals'
+/// error over the sine of the dihedral angle) or where many creases meet
+/// at a point (a cone tip), and there it would tilt the curve far more
+/// than either side's normal does. On a circular rim the crease normal
+/// already meets the bound with equality, so the rim stays a circle.
+fn cap_chord_angle(n: DVec3, c: DVec3, s_max: f64) -> DVec3 {
+    let s = n.dot(c);
+    if s.abs() <= s_max || c == DVec3::ZERO {
+        return n;
     }
+    let u = (n - c * s).normalize_or_zero();
+    if u == DVec3::ZERO {
+        return n;
+    }
+    let s_new = s_max.min(1.0).copysign(s);
+    c * s_new + u * (1.0 - s_new * s_new).max(0.0).sqrt()
 }
 
 /// The [`crate::EdgeData`] of edge `e` of a prepared mesh.
@@ -347,5 +370,44 @@ mod tests {
         let nb = crease_normal(DVec3::Z, b, a - b);
         assert!((na - DVec3::X).length() < 1e-12);
         assert!((nb - b).length() < 1e-12);
+    }
+
+    #[test]
+    fn shallow_crease_with_noisy_normals_stays_nearly_straight() {
+        // A straight crease along x of dihedral 10°, each side's normal off
+        // by 0.01 rad along x: the chord lies within 0.01 rad of both
+        // tangent planes, but nA × nB is about 0.06 rad off the chord.
+        let tilt = |a: f64, e: f64| DVec3::new(e, a.sin(), a.cos()).normalize();
+        let (na, nb) = (
+            tilt(-5f64.to_radians(), 0.01),
+            tilt(5f64.to_radians(), -0.01),
+        );
+        let d = na.cross(nb).normalize();
+        assert!(
+            d.dot(DVec3::X).abs() < 0.999,
+            "the raw crease tangent is off the chord"
+        );
+        let n = crease_normal(na, nb, DVec3::X);
+        assert!(n.dot(DVec3::X).abs() <= 0.01 + 1e-12, "{n:?}");
+        assert!((n.length() - 1.0).abs() < 1e-12);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn crease_curve_is_no_steeper_than_either_side(
+            a in proptest::array::uniform3(-1.0f64..1.0),
+            b in proptest::array::uniform3(-1.0f64..1.0),
+            c in proptest::array::uniform3(-1.0f64..1.0),
+        ) {
+            let (na, nb, ch) = (DVec3::from(a), DVec3::from(b), DVec3::from(c));
+            proptest::prop_assume!(na.length() > 0.1 && nb.length() > 0.1 && ch.length() > 0.1);
+            let (na, nb) = (na.normalize(), nb.normalize());
+            proptest::prop_assume!((na + nb).length() > 0.1);
+            let n = crease_normal(na, nb, ch);
+            let cu = ch.normalize();
+            let bound = na.dot(cu).abs().max(nb.dot(cu).abs());
+            proptest::prop_assert!((n.length() - 1.0).abs() < 1e-9);
+            proptest::prop_assert!(n.dot(cu).abs() <= bound + 1e-9, "{} > {}", n.dot(cu), bound);
+        }
     }
 }
