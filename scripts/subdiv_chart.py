@@ -42,6 +42,7 @@ from bench_subdiv_meshlab import longest_edge, meshlab_refine  # noqa: E402
 from decimate import PLACEMENTS, decimate  # noqa: E402
 
 SCHEMES = ["linear", "pn", "pn-aen", "phong", "arc", "loop"]
+DEFAULT = "arc"  # uts's default scheme (crates/uts-subdiv/src/scheme.rs)
 
 
 def hausdorff(a_path, b_path, diag):
@@ -111,7 +112,16 @@ def main():
                          "--crease-angle (default 20)")
     ap.add_argument("--png", default="docs/subdiv_chart.png")
     ap.add_argument("--json", default="docs/subdiv_chart.json")
+    ap.add_argument("--replot", metavar="JSON", help="only draw --png from a JSON this script wrote")
     a = ap.parse_args()
+    if a.replot:
+        with open(a.replot) as f:
+            d = json.load(f)
+        plot(d["rows"], a.png, f"coarse {d['ratio']:.0%} (quadric), {d['normals']} normals "
+                               f"(radius {d.get('normal_radius', 0):g} coarse edges, crease "
+                               f"{d['crease_angle_deg']:g}°), Lmax = diag/{d['divisor']:g}; "
+                               f"default scheme: {DEFAULT}")
+        return
     rows = []
     coarse_info = {}
     with tempfile.TemporaryDirectory() as tmp:
@@ -127,25 +137,41 @@ def main():
         json.dump({"divisor": a.divisor, "ratio": a.ratio, "normals": a.normals, "placement": a.placement,
                    "normal_radius": a.normal_radius,
                    "crease_angle_deg": a.crease_angle, "coarse": coarse_info, "rows": rows}, f, indent=1)
+    plot(rows, a.png, f"coarse {a.ratio:.0%} (quadric), {a.normals} normals "
+                      f"(radius {a.normal_radius:g} coarse edges, crease {a.crease_angle:g}°), "
+                      f"Lmax = diag/{a.divisor:g}; default scheme: {DEFAULT}")
+
+
+def plot(rows, png, subtitle):
+    """Error vs triangles and vs time, one row of panels per (model,
+    placement); one colour and marker per tool, named in the legend."""
     panels = sorted({(r["model"], r["placement"]) for r in rows})
-    fig, axes = plt.subplots(len(panels), 2, figsize=(11, 3.6 * len(panels)), squeeze=False)
+    tools = list(dict.fromkeys(r["tool"] for r in rows))
+    style = {}
+    for i, t in enumerate(tools):
+        default = t == "uts " + DEFAULT
+        style[t] = {"color": f"C{i % 10}", "s": 160 if default else 40, "zorder": 4 if default else 3,
+                    "marker": "*" if default else ("o" if t.startswith("uts") else "s"),
+                    "label": t + (" (default)" if default else "")}
+    fig, axes = plt.subplots(len(panels), 2, figsize=(11, 3.4 * len(panels) + 0.9), squeeze=False)
     for mi, (m, pl) in enumerate(panels):
         for ci, key in enumerate(["triangles", "seconds"]):
             ax = axes[mi][ci]
-            for r in (r for r in rows if r["model"] == m and r["placement"] == pl):
-                mk = "o" if r["tool"].startswith("uts") else "s"
-                ax.scatter(r[key], r["hausdorff_over_lmax"], marker=mk)
-                ax.annotate(r["tool"], (r[key], r["hausdorff_over_lmax"]), fontsize=7)
+            for r in rows:
+                if r["model"] == m and r["placement"] == pl:
+                    ax.scatter(r[key], r["hausdorff_over_lmax"], **style[r["tool"]])
             ax.set_xscale("log")
             ax.set_yscale("log")
-            ax.set_xlabel("output triangles" if key == "triangles" else "seconds (wall)")
+            ax.grid(True, which="both", alpha=0.3)
+            ax.set_xlabel("output triangles" if key == "triangles" else "seconds (wall, 2 shared cores)")
             ax.set_ylabel("two-sided Hausdorff / Lmax")
-            ax.set_title(f"{m}: coarse {a.ratio:.0%}, {pl} placement, {a.normals} normals "
-                         f"-> Lmax = diag/{a.divisor:g}", fontsize=9)
-    fig.tight_layout()
-    fig.savefig(a.png, dpi=110)
-    print("wrote", a.png)
-
+            ax.set_title(f"{m}, {pl} placement", fontsize=9)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=5, fontsize=8, bbox_to_anchor=(0.5, 1.0 - 0.1 / len(panels)))
+    fig.suptitle(subtitle, fontsize=9, y=0.998)
+    fig.tight_layout(rect=(0, 0, 1, 1.0 - 0.75 / (3.4 * len(panels) + 0.9)))
+    fig.savefig(png, dpi=110)
+    print("wrote", png)
 
 if __name__ == "__main__":
     main()
