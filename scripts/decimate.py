@@ -5,26 +5,47 @@ optionally carrying the original surface's normals (issue 3, chart).
 Used by subdiv_chart.py: the original is the truth, the decimated mesh
 (about 5 % of the triangles) is what gets subdivided back.
 
+Where a collapse puts its vertex (``--placement``):
+
+* ``vertices`` (default): at one of the original vertices
+  (``optimalplacement=False``), so every coarse vertex is a sample of the
+  true surface: the set-up interpolating subdivision is made for.
+* ``optimal``: at the quadric optimum, which lies off the surface (spot:
+  up to 0.58 mean original edge lengths, outside on convex parts), so the
+  flat facets straddle the surface and a curved patch through those
+  vertices is pushed further out.
+* ``projected``: the optimum moved to its closest point on the original.
+
+The offset of the coarse vertices from the original, before projection,
+is in the stats (``vertex_offset_*_over_mean_edge``).
+
 Normals of the coarse mesh (``--normals``):
 
 * ``transferred`` (default): every coarse *corner* (face t, vertex v) gets
-  the normal of the ORIGINAL surface near v, as a coarse level of detail
-  with baked normals carries it: v's closest point on the original
-  (trimesh ``proximity.closest_point``) is found, the original faces whose
-  centroid lies within 2 mean original edge lengths of it are gathered, those whose normal is within
-  the crease angle of the coarse face t's normal are kept, and their
-  area-weighted mean is the corner's normal. On a smooth region every
-  corner of v keeps the same faces, so v gets one normal; at a crease
-  (fandisk) the faces of each side are kept apart, so the corners of the
-  two sides get the two sides' true normals and v is written once per
-  distinct normal (``uts subdivide`` welds by position and treats the
-  split as a crease, method.md §3). A corner with no face passing falls
-  back to the face normal of the nearest original face.
+  a normal of the ORIGINAL surface at v, as a coarse level of detail with
+  baked normals carries it. The original's smoothing groups are its faces
+  joined across edges of dihedral angle at most ``--crease-angle``. With
+  ``--normal-radius R`` > 0 each group's normal is the area-weighted mean
+  of its original faces within R times the mean length of v's coarse
+  edges of v's closest point (the surface smoothed at the scale the coarse
+  mesh samples it; a small feature such as an ear or a teat tip then does
+  not dictate the normal of a vertex that stands for a patch many times
+  its size). The groups are those of v's fan when v is an original vertex,
+  otherwise every group within the radius holding 5 % of its area (both
+  sides of a crease that v lies near). With R = 0 it is the original's
+  interpolated angle-weighted corner normal at the closest point, per
+  group touching it. Each corner takes the group whose normal best matches
+  the coarse face's normal; at a crease (fandisk) the two sides' corners
+  get the two sides' normals and v is written once per distinct normal
+  (``uts subdivide`` welds by position and treats the split as a crease,
+  method.md §3). A corner whose normal points against its coarse face
+  keeps the face normal (counted as a fallback).
 * ``coarse``: no normals in the file; ``uts subdivide`` computes them from
   the coarse facets (the chart before this option existed).
 
     scripts/.venv/bin/python scripts/decimate.py IN.obj OUT.ply [--ratio 0.05]
-        [--normals transferred|coarse] [--crease-angle 60]
+        [--placement vertices|optimal|projected] [--normals transferred|coarse]
+        [--normal-radius 0.5] [--crease-angle 20]
 """
 import argparse
 
@@ -266,14 +287,16 @@ def main():
     ap.add_argument("--ratio", type=float, default=0.05, help="share of triangles kept (default 0.05)")
     ap.add_argument("--normals", choices=["transferred", "coarse"], default="transferred",
                     help="transferred: the original surface's normals (default); coarse: none in the file")
-    ap.add_argument("--crease-angle", type=float, default=60.0,
-                    help="degrees; original faces further than this from the coarse face are not averaged (default 60)")
+    ap.add_argument("--crease-angle", type=float, default=20.0,
+                    help="degrees: the original's smoothing groups (default 20)")
+    ap.add_argument("--normal-radius", type=float, default=0.5,
+                    help="mean the normals over this many coarse edge lengths (0: point normals; default 0.5)")
     ap.add_argument("--placement", choices=PLACEMENTS, default="vertices",
                     help="where a collapse puts its vertex: vertices (an original vertex, default), "
                          "optimal (quadric optimum, off the surface), projected (optimum moved onto the original)")
     a = ap.parse_args()
     n, st = decimate(a.input, a.output, a.ratio, a.normals, crease_angle_deg=a.crease_angle,
-                     placement=a.placement)
+                     placement=a.placement, normal_radius=a.normal_radius)
     print(f"{a.output}: {n} triangles, {st}")
 
 

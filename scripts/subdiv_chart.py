@@ -23,7 +23,10 @@ sample sets beside it.
         [--png docs/subdiv_chart.png] [--json docs/subdiv_chart.json]
 
 With several --placement values every model is run once per placement
-(one row of the chart each).
+(one row of the chart each). The JSON also holds each row's one-sided
+maxima (output -> original, original -> output) and the point where each
+lies. --tools limits the rows ("uts arc" "meshlab loop"); --table JSON
+prints the Markdown table of a saved run, --replot JSON redraws its PNG.
 """
 import argparse
 import json
@@ -46,15 +49,31 @@ DEFAULT = "arc"  # uts's default scheme (crates/uts-subdiv/src/scheme.rs)
 
 
 def hausdorff(a_path, b_path, diag):
+    """Two-sided Hausdorff distance and mean distance between two meshes,
+    and per direction the maximum and the point where it lies."""
     ms = ml.MeshSet()
     ms.load_new_mesh(a_path)
     ms.load_new_mesh(b_path)
     cap = ml.PureValue(diag)
     n = 200000
-    d1 = ms.get_hausdorff_distance(sampledmesh=0, targetmesh=1, samplevert=True, sampleface=True, samplenum=n, maxdist=cap)
-    d2 = ms.get_hausdorff_distance(sampledmesh=1, targetmesh=0, samplevert=True, sampleface=True, samplenum=n, maxdist=cap)
+    sides = []
+    for src, dst in [(0, 1), (1, 0)]:
+        d = ms.get_hausdorff_distance(sampledmesh=src, targetmesh=dst, samplevert=True, sampleface=True,
+                                      samplenum=n, maxdist=cap, savesample=True)
+        smp = ms.mesh(ms.mesh_number() - 1)  # the sample points, quality = distance
+        q = smp.vertex_scalar_array()
+        at = smp.vertex_matrix()[int(q.argmax())].tolist() if len(q) else None
+        sides.append((d, at))
+    (d1, at1), (d2, at2) = sides
     n1, n2 = d1["n_samples"] or 1, d2["n_samples"] or 1
-    return max(d1["max"], d2["max"]), (d1["mean"] * n1 + d2["mean"] * n2) / (n1 + n2)
+    return (max(d1["max"], d2["max"]), (d1["mean"] * n1 + d2["mean"] * n2) / (n1 + n2),
+            {"out_to_truth": d1["max"], "out_to_truth_at": at1, "truth_to_out": d2["max"], "truth_to_out_at": at2})
+
+
+def one_sided(lmax, sides):
+    """The per-direction maxima of ``hausdorff`` in Lmax, with where they lie."""
+    return {"out_to_truth_over_lmax": sides["out_to_truth"] / lmax, "out_to_truth_at": sides["out_to_truth_at"],
+            "truth_to_out_over_lmax": sides["truth_to_out"] / lmax, "truth_to_out_at": sides["truth_to_out_at"]}
 
 
 def run_model(a, tmp, name, truth, diag, lmax, pl, rows, coarse_info):
@@ -67,6 +86,8 @@ def run_model(a, tmp, name, truth, diag, lmax, pl, rows, coarse_info):
     coarse_info[f"{name} {pl}"] = {"triangles": ntri, **st}
     print(name, json.dumps(coarse_info[f"{name} {pl}"]), flush=True)
     for s in SCHEMES:
+        if a.tools and "uts " + s not in a.tools:
+            continue
         out = os.path.join(tmp, f"{name}.{pl}.{s}.ply")
         t = time.perf_counter()
         p = subprocess.run(
@@ -75,20 +96,23 @@ def run_model(a, tmp, name, truth, diag, lmax, pl, rows, coarse_info):
             capture_output=True, text=True, check=True)
         wall = time.perf_counter() - t
         j = json.loads(p.stdout)
-        h, hm = hausdorff(out, truth, diag)
+        h, hm, sides = hausdorff(out, truth, diag)
         rows.append({"model": name, "placement": pl, "tool": "uts " + s, "triangles": j["output_triangles"],
-                     "seconds": wall, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax})
+                     "seconds": wall, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax,
+                     **one_sided(lmax, sides)})
         print(json.dumps(rows[-1]), flush=True)
     for tool, filt, kw in [("meshlab midpoint", "meshing_surface_subdivision_midpoint", {}),
                            ("meshlab loop", "meshing_surface_subdivision_loop", {}),
                            ("meshlab butterfly", "meshing_surface_subdivision_butterfly", {})]:
+        if a.tools and tool not in a.tools:
+            continue
         mls, dt, it = meshlab_refine(coarse, lmax, filt, **kw)
         out = os.path.join(tmp, f"{name}.{pl}.{tool.replace(' ', '_')}.ply")
         mls.save_current_mesh(out, save_vertex_normal=False)
-        h, hm = hausdorff(out, truth, diag)
+        h, hm, sides = hausdorff(out, truth, diag)
         rows.append({"model": name, "placement": pl, "tool": tool, "triangles": mls.current_mesh().face_number(),
                      "seconds": dt, "hausdorff_over_lmax": h / lmax, "mean_over_lmax": hm / lmax,
-                     "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax})
+                     "longest_over_lmax": longest_edge(mls.current_mesh()) / lmax, **one_sided(lmax, sides)})
         print(json.dumps(rows[-1]), flush=True)
 
 
@@ -112,8 +136,15 @@ def main():
                          "--crease-angle (default 20)")
     ap.add_argument("--png", default="docs/subdiv_chart.png")
     ap.add_argument("--json", default="docs/subdiv_chart.json")
+    ap.add_argument("--tools", nargs="+", metavar="TOOL",
+                    help='only these rows, named as in the chart ("uts arc", "meshlab loop"); default all')
     ap.add_argument("--replot", metavar="JSON", help="only draw --png from a JSON this script wrote")
+    ap.add_argument("--table", metavar="JSON", help="only print the Markdown table of a JSON this script wrote")
     a = ap.parse_args()
+    if a.table:
+        with open(a.table) as f:
+            print(table(json.load(f)["rows"]))
+        return
     if a.replot:
         with open(a.replot) as f:
             d = json.load(f)
@@ -140,6 +171,32 @@ def main():
     plot(rows, a.png, f"coarse {a.ratio:.0%} (quadric), {a.normals} normals "
                       f"(radius {a.normal_radius:g} coarse edges, crease {a.crease_angle:g}°), "
                       f"Lmax = diag/{a.divisor:g}; default scheme: {DEFAULT}")
+
+
+def table(rows):
+    """Markdown table: one row per tool, per (model, placement) the output
+    triangles, H/Lmax and mean/Lmax (H/Lmax only beyond three of them);
+    the best H of each column in bold."""
+    cols = list(dict.fromkeys((r["model"], r["placement"]) for r in rows))
+    tools = list(dict.fromkeys(r["tool"] for r in rows))
+    by = {(r["model"], r["placement"], r["tool"]): r for r in rows}
+    best = {c: min(by[c + (t,)]["hausdorff_over_lmax"] for t in tools if c + (t,) in by) for c in cols}
+    full = len(cols) <= 3
+    head = "| tool | " + " | ".join(f"{m} ({pl}): triangles | H/Lmax | mean/Lmax" if full else f"{m} ({pl}): H/Lmax"
+                                    for m, pl in cols) + " |"
+    out = [head, "|---" * (1 + (3 if full else 1) * len(cols)) + "|"]
+    for t in tools:
+        cells = [t + (" (default)" if t == "uts " + DEFAULT else "")]
+        for c in cols:
+            r = by.get(c + (t,))
+            if r is None:
+                cells += ["", "", ""] if full else [""]
+                continue
+            h = f"{r['hausdorff_over_lmax']:.2f}"
+            h = f"**{h}**" if r["hausdorff_over_lmax"] == best[c] else h
+            cells += [f"{r['triangles']:,}", h, f"{r['mean_over_lmax']:.3f}"] if full else [h]
+        out.append("| " + " | ".join(cells) + " |")
+    return "\n".join(out)
 
 
 def plot(rows, png, subtitle):
