@@ -21,7 +21,7 @@ fn s(p: &Path) -> &str {
 #[test]
 fn pack_info_unpack_roundtrip_both_profiles() {
     let (dir, obj) = setup();
-    for profile in ["paper", "compact"] {
+    for profile in ["paper", "compact", "compact2"] {
         let out = dir.path().join(format!("{profile}.uts"));
         let o = uts(&[
             "pack",
@@ -53,6 +53,17 @@ fn pack_info_unpack_roundtrip_both_profiles() {
         let i = json(&o);
         assert_eq!(i["triangles"], 5120);
         assert_eq!(i["header"]["profile"], profile);
+        // Strip-payload blocks: every block of the v1 profiles; in compact2
+        // the closed sphere is covered by traversal blocks.
+        let (sb, st) = (
+            i["strip_blocks"].as_u64().unwrap(),
+            i["strip_block_triangles"].as_u64().unwrap(),
+        );
+        if profile == "compact2" {
+            assert!(st < 5120 / 10, "{i}");
+        } else {
+            assert_eq!((sb, st), (i["blocks"].as_u64().unwrap(), 5120), "{i}");
+        }
 
         let ply = dir.path().join(format!("{profile}.ply"));
         let o = uts(&["unpack", s(&out), "-o", s(&ply), "--json"]);

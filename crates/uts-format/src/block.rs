@@ -77,6 +77,9 @@ pub struct BlockStats {
     pub escapes: u32,
     /// The block's widths.
     pub widths: BlockWidths,
+    /// Record byte 1: [`KIND_STRIPS`] for a strip payload, else a traversal
+    /// kind of the `compact2` profile (format-spec §13).
+    pub kind: u8,
 }
 
 /// One decoded block: what the renderer consumes.
@@ -603,6 +606,7 @@ pub(crate) fn decode_block_into(
     out.bbox_lsb = rh.bbox;
     out.normal_cone = NormalCone::from_stored(rh.axis_q, rh.cos_q);
     out.stats = stats;
+    out.stats.kind = rh.kind;
     Ok(())
 }
 

@@ -111,6 +111,14 @@ pub struct UtsInfo {
     pub w_index: MinMeanMax,
     /// Blocks whose normal cone allows culling (not the whole sphere).
     pub blocks_with_cone: u64,
+    /// Blocks with a strip payload (kind 0): all blocks of the `paper` and
+    /// `compact` profiles, and the fallback blocks of `compact2`.
+    pub strip_blocks: u64,
+    /// Triangles in the strip-payload blocks.
+    pub strip_block_triangles: u64,
+    /// Payload bits of the strip-payload blocks, per triangle of the whole
+    /// file (their share of `payload_bits_per_triangle`).
+    pub strip_block_payload_bits_per_triangle: f64,
 }
 
 /// Reads and summarises a packed file.
@@ -141,6 +149,7 @@ pub fn summarize(path: &Path) -> Result<UtsInfo, CmdError> {
         mut blocks,
         mut tris,
     ) = (0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64, 0u64);
+    let (mut strip_blocks, mut strip_tris, mut strip_bits) = (0u64, 0u64, 0u64);
     let mut last_end = HEADER_BYTES as u64;
     for b in &mut reader {
         let b = b.map_err(|e| CmdError::Input(format!("{name}: {e}")))?;
@@ -158,6 +167,11 @@ pub fn summarize(path: &Path) -> Result<UtsInfo, CmdError> {
         payload_bits += b.stats.payload_bits;
         cones += u64::from(!b.normal_cone.is_all());
         last_end += b.stats.record_bytes as u64;
+        if b.stats.kind == uts_format::block::KIND_STRIPS {
+            strip_blocks += 1;
+            strip_tris += b.triangles.len() as u64;
+            strip_bits += b.stats.payload_bits;
+        }
     }
     let raw_end = reader.offset();
     let t = tris.max(1) as f64;
@@ -184,6 +198,9 @@ pub fn summarize(path: &Path) -> Result<UtsInfo, CmdError> {
         w_resid: wr.get(),
         w_index: wi.get(),
         blocks_with_cone: cones,
+        strip_blocks,
+        strip_block_triangles: strip_tris,
+        strip_block_payload_bits_per_triangle: strip_bits as f64 / t,
     })
 }
 
@@ -248,6 +265,10 @@ pub fn run(path: &Path, json: bool) -> CmdResult {
         outln!(o,
             "  widths (mean/max): strip {:.1}/{}, base {:.1}/{}, resid {:.1}/{}, index {:.1}/{}; {} of {} blocks cullable by their normal cone",
             i.w_strip.mean, i.w_strip.max, i.w_base.mean, i.w_base.max, i.w_resid.mean, i.w_resid.max, i.w_index.mean, i.w_index.max, i.blocks_with_cone, i.blocks
+        );
+        outln!(o,
+            "  strip-payload blocks: {} of {} ({} triangles, {:.2} payload bits per triangle of the file)",
+            i.strip_blocks, i.blocks, i.strip_block_triangles, i.strip_block_payload_bits_per_triangle
         );
     }
     crate::cmd::pack::print_stdout(o.trim_end_matches('\n'))?;
