@@ -78,7 +78,10 @@ pub struct BlockStats {
     /// The block's widths.
     pub widths: BlockWidths,
     /// Record byte 1: [`KIND_STRIPS`] for a strip payload, else a traversal
-    /// kind of the `compact2` profile (format-spec §13).
+    /// kind of the `compact2` profile (format-spec §13). Not serialized: the
+    /// test vectors' JSON statistics predate it (`uts info` reports the
+    /// kinds as block counts instead).
+    #[serde(skip)]
     pub kind: u8,
 }
 

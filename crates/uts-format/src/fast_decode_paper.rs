@@ -8,10 +8,12 @@
 //!   component width a compile-time constant, scalar `i64` arithmetic.
 //! - `fast_decode_paper_avx2::paper` (x86-64 with AVX2 and BMI2, detected
 //!   at run time, component widths 2..=10, i.e. records of at most 31 bits,
-//!   which covers M <= 255): each vertex is one 128-bit vector `[x, y, z, _]`,
-//!   a record's three offsets and its control bit are split out of one load
-//!   by two per-lane variable shifts, the strip recurrence is two blends and
-//!   one add, and the exact box is a running vector min/max.
+//!   which covers M <= 511 since `w = bit_length(M) + 1`): each vertex is
+//!   one 128-bit vector `[x, y, z, _]`, a record's three offsets and its
+//!   control bit are split out of one load by two per-lane variable shifts,
+//!   the strip recurrence is one masked add and one blend (two blends after
+//!   a strip's first escape), and the exact box is a running vector
+//!   min/max.
 //!
 //! `UTS_DECODE_KERNEL=portable` in the environment (read once per process)
 //! forces the portable kernel, to measure or test it on a machine that has

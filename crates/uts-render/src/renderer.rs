@@ -192,10 +192,19 @@ impl StreamRenderer {
 
     /// Offers one block of triangles, with its bounds if the decoder knows
     /// them (then a block outside the view or facing away is skipped whole).
+    ///
+    /// Precondition: `bounds`, when given, must hold every vertex of `tris`
+    /// (the decoders' exact, checked block box does). The `paper` fast path
+    /// uses the box to drop per-vertex range checks and to choose plain
+    /// `i64` arithmetic; a box that lies is caught by a debug assertion.
     pub fn render_block(&mut self, tris: &[LatticeTriangle], bounds: Option<&BlockBounds>) {
         self.stats.blocks += 1;
         self.stats.triangles_streamed += tris.len() as u64;
         if let Some(b) = bounds {
+            debug_assert!(
+                bounds_hold(tris, b),
+                "a vertex lies outside the block's bounds"
+            );
             match cull_block(&self.view, b, self.opts.culling == FaceCulling::Back) {
                 Some(Culled::View) => {
                     self.stats.blocks_culled_view += 1;
@@ -320,6 +329,10 @@ impl StreamRenderer {
         t.blocks += 1;
         t.streamed += tris.len() as u64;
         if let Some(b) = bounds {
+            debug_assert!(
+                bounds_hold(tris, b),
+                "a vertex lies outside the block's bounds"
+            );
             match cull_block(&self.view, b, self.opts.culling == FaceCulling::Back) {
                 Some(Culled::View) => {
                     t.culled_view += 1;
@@ -457,4 +470,12 @@ pub fn render_triangles(
     let mut r = StreamRenderer::new(camera, lattice, scene, opts)?;
     r.render_block(tris, None);
     Ok(r.finish())
+}
+
+/// True when every vertex of `tris` lies in `b`'s box: the precondition of
+/// [`StreamRenderer::render_block`] (checked in debug builds).
+fn bounds_hold(tris: &[LatticeTriangle], b: &BlockBounds) -> bool {
+    tris.iter()
+        .flatten()
+        .all(|p| (0..3).all(|k| b.bbox.min[k] <= p[k] && p[k] <= b.bbox.max[k]))
 }

@@ -46,8 +46,10 @@ pub fn run(
         if std::arch::is_x86_feature_detected!("avx512f")
             && std::arch::is_x86_feature_detected!("avx512dq")
             && std::arch::is_x86_feature_detected!("avx512vl")
+            && std::arch::is_x86_feature_detected!("avx512bw")
         {
-            // SAFETY: the CPU has the features `run_avx512` is compiled for.
+            // SAFETY: the CPU has every feature `run_avx512` is compiled
+            // for (F, DQ, VL, BW), checked just above.
             unsafe { run_avx512(view, tris, idx, v, cull_back, out) };
             return;
         }
