@@ -1,3 +1,5 @@
+//! Minimal binary little-endian PLY reader (positions and triangles) for
+//! the examples `compact2_stats` and `codec_bench`.
 use glam::Vec3;
 use uts_mesh::Mesh;
 pub fn read_ply(path: &str) -> Mesh {
