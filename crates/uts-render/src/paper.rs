@@ -31,7 +31,7 @@ use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::sierpinski::{self, Vp};
 use crate::transform::{t2, LatticeBox, LatticeView, VertexFx};
-use crate::triangle::{plane_normal, prepare};
+use crate::triangle::{plane_normal, plane_normal_small, prepare};
 use crate::triangle_pass;
 use crate::vertex_pass::{self, VertexIn, VertexOut};
 
@@ -327,17 +327,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
                 let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
                 let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
-                let m = if ea <= eb {
-                    if ea <= ec {
-                        0
-                    } else {
-                        2
-                    }
-                } else if eb <= ec {
-                    1
-                } else {
-                    2
-                };
+                let m = nearest_corner(ea, eb, ec);
                 let key = depth_key(t2(&view.relative(&t[m])));
                 fb.write_min_lazy(col as u32, row as u32, key, || {
                     normal_code::encode_i64(plane_normal(t))
@@ -355,21 +345,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 continue;
             }
             let n = if SMALL {
-                let u = [
-                    t[1][0] as i64 - t[0][0] as i64,
-                    t[1][1] as i64 - t[0][1] as i64,
-                    t[1][2] as i64 - t[0][2] as i64,
-                ];
-                let v = [
-                    t[2][0] as i64 - t[0][0] as i64,
-                    t[2][1] as i64 - t[0][1] as i64,
-                    t[2][2] as i64 - t[0][2] as i64,
-                ];
-                [
-                    u[1] * v[2] - u[2] * v[1],
-                    u[2] * v[0] - u[0] * v[2],
-                    u[0] * v[1] - u[1] * v[0],
-                ]
+                plane_normal_small(t)
             } else {
                 plane_normal(t)
             };
@@ -430,21 +406,28 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
             }
             // Stage 3: the vertex nearest the screen (the same tie rule as
             // sierpinski.rs), (9)-(10).
-            let m = if ea <= eb {
-                if ea <= ec {
-                    0
-                } else {
-                    2
-                }
-            } else if eb <= ec {
-                1
-            } else {
-                2
-            };
+            let m = nearest_corner(ea, eb, ec);
             let key = depth_key(t2(&view.relative(&t[m])));
             fb.write_min_lazy(col as u32, row as u32, key, || normal_code::encode_i64(n));
             c.writes += 1;
         }
+    }
+}
+
+/// Stage 3's vertex nearest the screen (smallest `e`), with the tie rule of
+/// `sierpinski.rs`: the first of equal values, corner 2 before corner 1.
+#[inline(always)]
+fn nearest_corner(ea: i64, eb: i64, ec: i64) -> usize {
+    if ea <= eb {
+        if ea <= ec {
+            0
+        } else {
+            2
+        }
+    } else if eb <= ec {
+        1
+    } else {
+        2
     }
 }
 

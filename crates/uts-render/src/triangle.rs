@@ -24,28 +24,35 @@ pub struct Prepared {
     pub code: u32,
 }
 
+/// The two edge vectors `q2 - q1` and `q3 - q1` of `t`, lattice units.
+#[inline]
+fn edges(t: &LatticeTriangle) -> ([i64; 3], [i64; 3]) {
+    let d = |a: &[i32; 3], b: &[i32; 3]| [0, 1, 2].map(|k| a[k] as i64 - b[k] as i64);
+    (d(&t[1], &t[0]), d(&t[2], &t[0]))
+}
+
+/// `(q2 - q1) x (q3 - q1)` in plain `i64`, unscaled. The caller guarantees
+/// that the products fit (`plane_normal` does for edges below `2^19`; the
+/// `paper` fast path does for triangles inside a block box it has checked).
+#[inline]
+pub fn plane_normal_small(t: &LatticeTriangle) -> [i64; 3] {
+    let (u, w) = edges(t);
+    [
+        u[1] * w[2] - u[2] * w[1],
+        u[2] * w[0] - u[0] * w[2],
+        u[0] * w[1] - u[1] * w[0],
+    ]
+}
+
 /// The integer plane normal `(q2 - q1) x (q3 - q1)`, scaled down by a power
 /// of two when needed so every component is below `2^40`.
 #[inline]
 pub fn plane_normal(t: &LatticeTriangle) -> [i64; 3] {
-    let u = [
-        t[1][0] as i64 - t[0][0] as i64,
-        t[1][1] as i64 - t[0][1] as i64,
-        t[1][2] as i64 - t[0][2] as i64,
-    ];
-    let w = [
-        t[2][0] as i64 - t[0][0] as i64,
-        t[2][1] as i64 - t[0][1] as i64,
-        t[2][2] as i64 - t[0][2] as i64,
-    ];
+    let (u, w) = edges(t);
     let small =
         (u[0].abs() | u[1].abs() | u[2].abs() | w[0].abs() | w[1].abs() | w[2].abs()) < 1 << 19;
     if small {
-        [
-            u[1] * w[2] - u[2] * w[1],
-            u[2] * w[0] - u[0] * w[2],
-            u[0] * w[1] - u[1] * w[0],
-        ]
+        plane_normal_small(t)
     } else {
         let m = |a: i64, b: i64| a as i128 * b as i128;
         let n = [

@@ -43,11 +43,7 @@ pub fn run(
 ) {
     #[cfg(target_arch = "x86_64")]
     {
-        if std::arch::is_x86_feature_detected!("avx512f")
-            && std::arch::is_x86_feature_detected!("avx512dq")
-            && std::arch::is_x86_feature_detected!("avx512vl")
-            && std::arch::is_x86_feature_detected!("avx512bw")
-        {
+        if crate::cpu_features::has_avx512() {
             // SAFETY: the CPU has every feature `run_avx512` is compiled
             // for (F, DQ, VL, BW), checked just above.
             unsafe { run_avx512(view, tris, idx, v, cull_back, out) };
