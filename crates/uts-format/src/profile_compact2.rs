@@ -261,6 +261,18 @@ fn frame(pts: &[LatticePoint], dummy: &[bool], g: Gate, lo: [i32; 3], kind: u8) 
     let normal = |x: u32, y: u32, z: u32| {
         (real(x) && real(y) && real(z)).then(|| cross3(sub3(f(y), f(x)), sub3(f(z), f(x))))
     };
+    // The frame at real end `e`: the point mirrored from `e`'s loop
+    // neighbour `q` (or `e` itself when `q` is a dummy), plane `n` or none.
+    let border = |e: u32, q: u32, n: Option<[i64; 3]>| {
+        let a = f(e);
+        let p = if real(q) {
+            let q = f(q);
+            [0, 1, 2].map(|k| 2 * a[k] - q[k])
+        } else {
+            a
+        };
+        make_frame(p, n.unwrap_or([0; 3]), a)
+    };
     match (real(g.a), real(g.b), real(g.o)) {
         (true, true, true) => {
             let (a, b, o) = (f(g.a), f(g.b), f(g.o));
@@ -284,28 +296,11 @@ fn frame(pts: &[LatticePoint], dummy: &[bool], g: Gate, lo: [i32; 3], kind: u8) 
                 None => make_frame([0, 1, 2].map(|k| (a[k] + b[k]).div_euclid(2)), [0; 3], a),
             }
         }
-        (true, false, _) => {
-            // A border vertex beside `a` through the dummy fan: extrapolate
-            // the border from the loop vertex before `a`, in the plane at `a`.
-            let a = f(g.a);
-            let p = if real(g.p) {
-                let q = f(g.p);
-                [0, 1, 2].map(|k| 2 * a[k] - q[k])
-            } else {
-                a
-            };
-            make_frame(p, normal(g.p, g.a, g.po).unwrap_or([0; 3]), a)
-        }
-        (false, true, _) => {
-            let b = f(g.b);
-            let p = if real(g.c) {
-                let c = f(g.c);
-                [0, 1, 2].map(|k| 2 * b[k] - c[k])
-            } else {
-                b
-            };
-            make_frame(p, normal(g.b, g.c, g.co).unwrap_or([0; 3]), b)
-        }
+        // A border vertex beside one real gate end through the dummy fan:
+        // extrapolate the border from the loop vertex next to that end
+        // (`p` before `a`, `c` after `b`), in the plane at that end.
+        (true, false, _) => border(g.a, g.p, normal(g.p, g.a, g.po)),
+        (false, true, _) => border(g.b, g.c, normal(g.b, g.c, g.co)),
         (false, false, _) => make_frame(lo.map(|c| c as i64), [0; 3], [0; 3]),
     }
 }
