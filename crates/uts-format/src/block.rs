@@ -690,6 +690,23 @@ pub(crate) type Decoded = Option<(Vec<LatticeTriangle>, BlockStats)>;
 
 /// Test hook: decodes one payload with the checked decoder and with the
 /// fast decoder and returns both results, for the agreement property test.
+/// Test helper: flips one bit per entry of `flips` in the encoded block
+/// `rec`. When there are three flips or more, the first lands in record
+/// bytes `8 .. 8 + header_span` (the box and widths); the others land in the
+/// payload.
+#[cfg(test)]
+pub(crate) fn flip_record_bits(rec: &mut [u8], flips: &[u32], header_span: usize) {
+    let n = flips.len();
+    for (i, f) in flips.iter().enumerate() {
+        let at = if i == 0 && n >= 3 {
+            8 * 8 + (*f as usize % (header_span * 8))
+        } else {
+            BLOCK_HEADER_BYTES * 8 + (*f as usize % ((rec.len() - BLOCK_HEADER_BYTES) * 8))
+        };
+        rec[at / 8] ^= 1 << (at % 8);
+    }
+}
+
 #[cfg(test)]
 pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (Decoded, Decoded) {
     let len = payload.len();

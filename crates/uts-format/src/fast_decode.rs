@@ -387,7 +387,9 @@ fn compact_w<const WR: u32>(
 mod tests {
     use proptest::prelude::*;
 
-    use crate::block::{decode_both, encode_block, BlockContext, RecordHeader, BLOCK_HEADER_BYTES};
+    use crate::block::{
+        decode_both, encode_block, flip_record_bits, BlockContext, RecordHeader, BLOCK_HEADER_BYTES,
+    };
     use crate::header::{Header, Profile, Transport};
     use crate::lattice::Lattice;
     use crate::strip::{LatticeStrip, StripEdge, StripStep};
@@ -466,16 +468,8 @@ mod tests {
             let h = header(profile, span_log, 6);
             let s = strips(&spec, span);
             let (mut rec, _) = encode_block(&h, &s).expect("encodes");
-            let n = flips.len();
-            for (i, f) in flips.iter().enumerate() {
-                // The first flip may hit the box and widths (bytes 8..44).
-                let at = if i == 0 && n >= 3 {
-                    8 * 8 + (*f as usize % (36 * 8))
-                } else {
-                    BLOCK_HEADER_BYTES * 8 + (*f as usize % ((rec.len() - BLOCK_HEADER_BYTES) * 8))
-                };
-                rec[at / 8] ^= 1 << (at % 8);
-            }
+            // The first flip may hit the box and widths (bytes 8..44).
+            flip_record_bits(&mut rec, &flips, 36);
             let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
             let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
                 return Ok(());
@@ -488,7 +482,7 @@ mod tests {
                 widths: rh.widths,
             };
             let (checked, fast) = decode_both(&h, &ctx, payload);
-            if n == 0 {
+            if flips.is_empty() {
                 prop_assert!(checked.is_some(), "an encoded block decodes");
             }
             prop_assert_eq!(checked, fast);

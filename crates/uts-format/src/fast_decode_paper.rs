@@ -219,7 +219,8 @@ mod tests {
     use super::{paper_with, Kernel};
     use crate::bits::padded;
     use crate::block::{
-        decode_both, encode_block, BlockContext, BlockStats, RecordHeader, BLOCK_HEADER_BYTES,
+        decode_both, encode_block, flip_record_bits, BlockContext, BlockStats, RecordHeader,
+        BLOCK_HEADER_BYTES,
     };
     use crate::header::{Header, Profile, Transport};
     use crate::lattice::Lattice;
@@ -325,15 +326,7 @@ mod tests {
                 .collect();
             let s = strips(&spec, n_vertex);
             let (mut rec, _) = encode_block(&h, &s).expect("encodes");
-            let n = flips.len();
-            for (i, f) in flips.iter().enumerate() {
-                let at = if i == 0 && n >= 3 {
-                    8 * 8 + (*f as usize % (24 * 8))
-                } else {
-                    BLOCK_HEADER_BYTES * 8 + (*f as usize % ((rec.len() - BLOCK_HEADER_BYTES) * 8))
-                };
-                rec[at / 8] ^= 1 << (at % 8);
-            }
+            flip_record_bits(&mut rec, &flips, 24);
             let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
             let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
                 return Ok(());
@@ -352,7 +345,7 @@ mod tests {
                 widths: rh.widths,
             };
             let (checked, _) = decode_both(&h, &ctx, payload);
-            if n == 0 && extra.is_none() && cut.is_none() {
+            if flips.is_empty() && extra.is_none() && cut.is_none() {
                 prop_assert!(checked.is_some(), "an encoded block decodes");
             }
             let buf = padded(payload.to_vec());
