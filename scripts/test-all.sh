@@ -3,6 +3,10 @@
 # cross-checks. Creates the pinned Python venv on first use.
 #   UTS_TEST_DATA=../shared/data ./scripts/test-all.sh
 set -euo pipefail
+# cargo probes rustc by piping a program into `rustc -`; under some CI
+# runners that child inherits a stdin carrying earlier build output, which
+# rustc then tries to compile. Nothing here reads stdin, so close it.
+exec </dev/null
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export UTS_TEST_DATA="${UTS_TEST_DATA:-}"
 echo "== Rust: cargo test --workspace --release (UTS_TEST_DATA=${UTS_TEST_DATA:-unset})"
