@@ -14,7 +14,12 @@ cargo build --release --workspace --all-targets
 cargo test --release --workspace
 if [ -d fuzz ]; then
   echo "== fuzz targets compile (cargo check)"
-  (cd fuzz && cargo check --quiet)
+  # Into the workspace's target folder, whose cached rustc probe
+  # (.rustc_info.json) then serves this check too. One retry for the
+  # probe failure seen once on CI (rustc compiling stray text as its
+  # probe input), which no local run reproduced.
+  fuzz_check() { CARGO_TARGET_DIR="$PWD/target" cargo check --quiet --manifest-path fuzz/Cargo.toml; }
+  fuzz_check || { echo "fuzz check failed; retrying once"; fuzz_check; }
 fi
 echo "== Python cross-checks (scripts/tests)"
 venv="$(./scripts/venv.sh)"
