@@ -133,7 +133,7 @@ const PASS_TRIANGLES: usize = vertex_pass::MAX_VERTICES / 3;
 struct Scratch {
     vin: VertexIn,
     vout: VertexOut,
-    idx: [[u16; 3]; PASS_TRIANGLES],
+    idx: [[u16; 4]; PASS_TRIANGLES],
     outcome: [u8; PASS_TRIANGLES],
     list: [u16; PASS_TRIANGLES],
 }
@@ -142,7 +142,7 @@ thread_local! {
     static SCRATCH: std::cell::RefCell<Box<Scratch>> = std::cell::RefCell::new(Box::new(Scratch {
         vin: VertexIn::default(),
         vout: VertexOut::default(),
-        idx: [[0; 3]; PASS_TRIANGLES],
+        idx: [[0; 4]; PASS_TRIANGLES],
         outcome: [0; PASS_TRIANGLES],
         list: [0; PASS_TRIANGLES],
     }));
@@ -203,7 +203,7 @@ fn kernel<const INSIDE: bool, const SMALL: bool>(
             let mut s = Box::new(Scratch {
                 vin: VertexIn::default(),
                 vout: VertexOut::default(),
-                idx: [[0; 3]; PASS_TRIANGLES],
+                idx: [[0; 4]; PASS_TRIANGLES],
                 outcome: [0; PASS_TRIANGLES],
                 list: [0; PASS_TRIANGLES],
             });
@@ -233,47 +233,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
     } = s;
     for pass in tris.chunks(PASS_TRIANGLES) {
         // 1. The vertex list.
-        let mut nv = 0usize;
-        let mut pi = [0u16; 3];
-        let mut prev: &LatticeTriangle = &pass[0];
-        for (k, t) in pass.iter().enumerate() {
-            let first = k == 0;
-            let bc = !first & same(&t[0], &prev[2]) & same(&t[1], &prev[1]);
-            let ca = !first & same(&t[0], &prev[0]) & same(&t[1], &prev[2]);
-            let reuse = bc | ca;
-            let put = |vin: &mut VertexIn, i: usize, q: &LatticePoint| {
-                vin.x[i] = q[0];
-                vin.y[i] = q[1];
-                vin.z[i] = q[2];
-            };
-            let base = nv;
-            put(vin, base, &t[0]);
-            put(vin, base + 1, &t[1]);
-            nv += if reuse { 0 } else { 2 };
-            put(vin, nv, &t[2]);
-            let ia = if reuse {
-                if bc {
-                    pi[2]
-                } else {
-                    pi[0]
-                }
-            } else {
-                base as u16
-            };
-            let ib = if reuse {
-                if bc {
-                    pi[1]
-                } else {
-                    pi[2]
-                }
-            } else {
-                base as u16 + 1
-            };
-            pi = [ia, ib, nv as u16];
-            idx[k] = pi;
-            nv += 1;
-            prev = t;
-        }
+        let nv = vertex_list(pass, vin, idx);
         // 2. Stage 1 and the pointers of the listed vertices.
         vertex_pass::run::<INSIDE>(view, vin, nv, vout);
         if INSIDE && SMALL {
@@ -314,7 +274,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 let t = &pass[k];
                 if o[k] == triangle_pass::SPLIT {
                     let code = normal_code::encode_i64(plane_normal(t));
-                    let [ia, ib, ic] = idx[k];
+                    let [ia, ib, ic, _] = idx[k];
                     let v = [
                         split_vertex(view, vout, ia as usize, &t[0]),
                         split_vertex(view, vout, ib as usize, &t[1]),
@@ -323,7 +283,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                     sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
                     continue;
                 }
-                let [ia, ib, ic] = idx[k].map(|i| i as usize);
+                let [ia, ib, ic, _] = idx[k].map(|i| i as usize);
                 let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
                 let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
                 let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
@@ -338,7 +298,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
         }
         // 3. Per triangle.
         for (k, t) in pass.iter().enumerate() {
-            let [ia, ib, ic] = idx[k].map(|i| i as usize);
+            let [ia, ib, ic, _] = idx[k].map(|i| i as usize);
             let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
             if !INSIDE && ((ea == i64::MIN) | (eb == i64::MIN) | (ec == i64::MIN)) {
                 c.out_of_range += 1;
@@ -412,6 +372,58 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
             c.writes += 1;
         }
     }
+}
+
+/// Step 1 of the fast path: lists the vertices of `pass` (at most
+/// [`PASS_TRIANGLES`] triangles) in `vin` and their indices in `idx`;
+/// returns the number listed. In strip order (the decoder's) a triangle
+/// shares two corners with its predecessor (`[c, b, v]` or `[a, c, v]`,
+/// strip.rs of uts-format), recognised by comparing lattice points, and
+/// then adds one vertex; any other triangle adds its three corners. The
+/// rare restart is the branch, so a continuing triangle costs one vertex's
+/// stores and one index store.
+#[inline(always)]
+fn vertex_list(
+    pass: &[LatticeTriangle],
+    vin: &mut VertexIn,
+    idx: &mut [[u16; 4]; PASS_TRIANGLES],
+) -> usize {
+    let n = pass.len().min(PASS_TRIANGLES);
+    if n == 0 {
+        return 0;
+    }
+    let put = |vin: &mut VertexIn, i: usize, q: &LatticePoint| {
+        let i = i & (vertex_pass::MAX_VERTICES - 1);
+        vin.x[i] = q[0];
+        vin.y[i] = q[1];
+        vin.z[i] = q[2];
+    };
+    let t = &pass[0];
+    put(vin, 0, &t[0]);
+    put(vin, 1, &t[1]);
+    put(vin, 2, &t[2]);
+    let mut pi = [0u16, 1, 2, 0];
+    idx[0] = pi;
+    let mut nv = 3usize;
+    for k in 1..n {
+        let (prev, t) = (&pass[k - 1], &pass[k]);
+        let bc = same(&t[0], &prev[2]) & same(&t[1], &prev[1]);
+        let ca = same(&t[0], &prev[0]) & same(&t[1], &prev[2]);
+        if bc | ca {
+            let (ia, ib) = if bc { (pi[2], pi[1]) } else { (pi[0], pi[2]) };
+            pi = [ia, ib, nv as u16, 0];
+            put(vin, nv, &t[2]);
+            nv += 1;
+        } else {
+            put(vin, nv, &t[0]);
+            put(vin, nv + 1, &t[1]);
+            put(vin, nv + 2, &t[2]);
+            pi = [nv as u16, nv as u16 + 1, nv as u16 + 2, 0];
+            nv += 3;
+        }
+        idx[k] = pi;
+    }
+    nv
 }
 
 /// Stage 3's vertex nearest the screen (smallest `e`), with the tie rule of

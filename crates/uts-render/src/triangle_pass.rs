@@ -36,7 +36,7 @@ pub const HIT: u8 = 7;
 pub fn run(
     view: &LatticeView,
     tris: &[LatticeTriangle],
-    idx: &[[u16; 3]],
+    idx: &[[u16; 4]],
     v: &VertexOut,
     cull_back: bool,
     out: &mut [u8],
@@ -58,7 +58,7 @@ pub fn run(
 unsafe fn run_avx512(
     view: &LatticeView,
     tris: &[LatticeTriangle],
-    idx: &[[u16; 3]],
+    idx: &[[u16; 4]],
     v: &VertexOut,
     cull_back: bool,
     out: &mut [u8],
@@ -70,7 +70,7 @@ unsafe fn run_avx512(
 fn run_any(
     view: &LatticeView,
     tris: &[LatticeTriangle],
-    idx: &[[u16; 3]],
+    idx: &[[u16; 4]],
     v: &VertexOut,
     cull_back: bool,
     out: &mut [u8],
@@ -81,7 +81,7 @@ fn run_any(
     let hf = view.h_frac_fx;
     for k in 0..n {
         let t = &tris[k];
-        let [ia, ib, ic] = idx[k].map(|i| i as usize & (crate::vertex_pass::MAX_VERTICES - 1));
+        let [ia, ib, ic, _] = idx[k].map(|i| i as usize & (crate::vertex_pass::MAX_VERTICES - 1));
         let (ea, eb, ec) = (v.e[ia], v.e[ib], v.e[ic]);
         let (za, zb, zc) = (v.nz[ia], v.nz[ib], v.nz[ic]);
         let (ya, yb, yc) = (v.ny[ia], v.ny[ib], v.ny[ic]);
