@@ -39,6 +39,36 @@ pub fn depth_key(t2: u128) -> u64 {
     ((e as u64) << MANT_BITS) | mant
 }
 
+/// [`depth_key`] of an integer squared distance below `2^64`, in `u64`
+/// arithmetic (the same key).
+#[inline]
+pub fn depth_key_u64(t2: u64) -> u64 {
+    if t2 == 0 {
+        return 0;
+    }
+    let e = 63 - t2.leading_zeros(); // index of the leading one, 0..=63
+    let mant = if e >= MANT_BITS {
+        t2 >> (e - MANT_BITS)
+    } else {
+        t2 << (MANT_BITS - e)
+    } & ((1u64 << MANT_BITS) - 1);
+    ((e as u64) << MANT_BITS) | mant
+}
+
+/// The depth key of `|r|^2` for a vertex's `r` (see
+/// [`crate::transform::t2`]): in `u64` when every `|r_i| < 2^31` (the sum
+/// of squares is then below `3 2^62`), else in `u128`; the same key.
+#[inline]
+pub fn depth_key_of(r: &[i64; 3]) -> u64 {
+    let b = r[0].unsigned_abs() | r[1].unsigned_abs() | r[2].unsigned_abs();
+    if b < 1 << 31 {
+        let s = |x: i64| (x * x) as u64;
+        depth_key_u64(s(r[0]) + s(r[1]) + s(r[2]))
+    } else {
+        depth_key(crate::transform::t2(r))
+    }
+}
+
 /// Squared distance back from a depth key (lower end of its bucket), same
 /// units as [`depth_key`]'s input, as `f64`.
 pub fn depth_t2(key: u64) -> f64 {
@@ -151,6 +181,20 @@ mod tests {
             let b = a.saturating_add(d);
             prop_assert!(depth_key(a) <= depth_key(b));
             prop_assert!(depth_key(a) < 1u64 << 40);
+        }
+
+        #[test]
+        fn u64_keys_equal_u128_keys(x in any::<u64>(), sh in 0u32..64) {
+            let x = x >> sh;
+            prop_assert_eq!(depth_key_u64(x), depth_key(x as u128));
+        }
+
+        #[test]
+        fn keys_of_offsets_equal_keys_of_their_squares(r in proptest::array::uniform3(any::<i64>()), sh in proptest::array::uniform3(0u32..64)) {
+            // Offsets of every size, so both branches of `depth_key_of` run
+            // (|r_i| < 2^62 keeps the u128 sum of squares from overflowing).
+            let r = [0, 1, 2].map(|a| (r[a] >> 2) >> sh[a]);
+            prop_assert_eq!(depth_key_of(&r), depth_key(crate::transform::t2(&r)));
         }
 
         #[test]

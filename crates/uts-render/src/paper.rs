@@ -26,11 +26,11 @@
 use uts_format::{LatticePoint, LatticeTriangle};
 
 use crate::counters::Counters;
-use crate::framebuffer::{depth_key, FrameBuffer, DEPTH_FRAC_BITS};
+use crate::framebuffer::{depth_key_of, FrameBuffer, DEPTH_FRAC_BITS};
 use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::sierpinski::{self, Vp};
-use crate::transform::{t2, LatticeBox, LatticeView, VertexFx};
+use crate::transform::{LatticeBox, LatticeView, VertexFx};
 use crate::triangle::{plane_normal, plane_normal_small, prepare};
 use crate::triangle_pass;
 use crate::vertex_pass::{self, VertexIn, VertexOut};
@@ -135,7 +135,6 @@ struct Scratch {
     vout: VertexOut,
     idx: [[u16; 4]; PASS_TRIANGLES],
     outcome: [u8; PASS_TRIANGLES],
-    list: [u16; PASS_TRIANGLES],
 }
 
 thread_local! {
@@ -144,7 +143,6 @@ thread_local! {
         vout: VertexOut::default(),
         idx: [[0; 4]; PASS_TRIANGLES],
         outcome: [0; PASS_TRIANGLES],
-        list: [0; PASS_TRIANGLES],
     }));
 }
 
@@ -205,7 +203,6 @@ fn kernel<const INSIDE: bool, const SMALL: bool>(
                 vout: VertexOut::default(),
                 idx: [[0; 4]; PASS_TRIANGLES],
                 outcome: [0; PASS_TRIANGLES],
-                list: [0; PASS_TRIANGLES],
             });
             kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c)
         }
@@ -229,7 +226,6 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
         vout,
         idx,
         outcome,
-        list,
     } = s;
     for pass in tris.chunks(PASS_TRIANGLES) {
         // 1. The vertex list.
@@ -248,51 +244,45 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 &mut outcome[..len],
             );
             let o = &outcome[..len];
-            // One pass: the outcome counts as eight 8-bit lanes of one word
-            // (a code `x < 8` adds `1 << 8 x`; at most 255 per chunk, so no
-            // lane overflows) and the list of triangles that hit or split.
-            let mut per_code = [0u64; 8];
-            let mut m = 0usize;
-            for (ci, chunk) in o.chunks(255).enumerate() {
-                let mut lanes = 0u64;
+            let count = |code: u8| o.iter().filter(|&&x| x == code).count() as u64;
+            c.degenerate += count(triangle_pass::DEGENERATE);
+            c.back_culled += count(triangle_pass::BACK);
+            c.near_culled += count(triangle_pass::NEAR);
+            c.offscreen += count(triangle_pass::OFFSCREEN);
+            c.missed += count(triangle_pass::MISSED);
+            // The hits and splits, found 64 outcomes at a time by a bit mask.
+            for (ci, chunk) in o.chunks(64).enumerate() {
+                let mut bits = 0u64;
                 for (j, &x) in chunk.iter().enumerate() {
-                    lanes += 1u64 << (8 * (x & 7));
-                    list[m] = (ci * 255 + j) as u16;
-                    m += ((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as usize;
+                    bits |= (((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as u64) << j;
                 }
-                for (code, n) in per_code.iter_mut().enumerate() {
-                    *n += (lanes >> (8 * code)) & 0xff;
+                while bits != 0 {
+                    let k = ci * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let t = &pass[k];
+                    if o[k] == triangle_pass::SPLIT {
+                        let code = normal_code::encode_i64(plane_normal(t));
+                        let [ia, ib, ic, _] = idx[k];
+                        let v = [
+                            split_vertex(view, vout, ia as usize, &t[0]),
+                            split_vertex(view, vout, ib as usize, &t[1]),
+                            split_vertex(view, vout, ic as usize, &t[2]),
+                        ];
+                        sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
+                        continue;
+                    }
+                    let [ia, ib, ic, _] =
+                        idx[k].map(|i| i as usize & (vertex_pass::MAX_VERTICES - 1));
+                    let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
+                    let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
+                    let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
+                    let m = nearest_corner(ea, eb, ec);
+                    let key = depth_key_of(&view.relative(&t[m]));
+                    fb.write_min_lazy(col as u32, row as u32, key, || {
+                        normal_code::encode_i64(plane_normal(t))
+                    });
+                    c.writes += 1;
                 }
-            }
-            c.degenerate += per_code[triangle_pass::DEGENERATE as usize];
-            c.back_culled += per_code[triangle_pass::BACK as usize];
-            c.near_culled += per_code[triangle_pass::NEAR as usize];
-            c.offscreen += per_code[triangle_pass::OFFSCREEN as usize];
-            c.missed += per_code[triangle_pass::MISSED as usize];
-            for &k in &list[..m] {
-                let k = k as usize;
-                let t = &pass[k];
-                if o[k] == triangle_pass::SPLIT {
-                    let code = normal_code::encode_i64(plane_normal(t));
-                    let [ia, ib, ic, _] = idx[k];
-                    let v = [
-                        split_vertex(view, vout, ia as usize, &t[0]),
-                        split_vertex(view, vout, ib as usize, &t[1]),
-                        split_vertex(view, vout, ic as usize, &t[2]),
-                    ];
-                    sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
-                    continue;
-                }
-                let [ia, ib, ic, _] = idx[k].map(|i| i as usize);
-                let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
-                let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
-                let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
-                let m = nearest_corner(ea, eb, ec);
-                let key = depth_key(t2(&view.relative(&t[m])));
-                fb.write_min_lazy(col as u32, row as u32, key, || {
-                    normal_code::encode_i64(plane_normal(t))
-                });
-                c.writes += 1;
             }
             continue;
         }
@@ -367,7 +357,7 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
             // Stage 3: the vertex nearest the screen (the same tie rule as
             // sierpinski.rs), (9)-(10).
             let m = nearest_corner(ea, eb, ec);
-            let key = depth_key(t2(&view.relative(&t[m])));
+            let key = depth_key_of(&view.relative(&t[m]));
             fb.write_min_lazy(col as u32, row as u32, key, || normal_code::encode_i64(n));
             c.writes += 1;
         }
@@ -520,7 +510,8 @@ mod tests {
         /// outcomes as stages 1-4 triangle by triangle, for strips seen
         /// from anywhere (inside, behind, across the near plane, off
         /// screen), with small and large triangles, a scene box that cuts
-        /// some vertices off, both cullings and supersampling.
+        /// some vertices off, both cullings, supersampling and even and odd
+        /// frame sizes.
         #[test]
         fn fast_paths_equal_the_per_triangle_stages(
             seed in any::<u64>(),
@@ -530,10 +521,13 @@ mod tests {
             k in prop_oneof![Just(1u32), Just(2), Just(4)],
             cut in any::<bool>(),
             back in any::<bool>(),
+            odd in (0u32..2, 0u32..2),
         ) {
             let lat = Lattice::new(DVec3::ZERO, 1e-3);
             let tris = strips(seed, 3000, [0, 0, 0], step);
-            let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0, 64, 48);
+            // Even and odd sizes: the vertex pass moves `(W - 1) >> 1` out of
+            // the ceiling.
+            let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0, 64 - odd.0, 48 - odd.1);
             let Ok(grid) = cam.ray_grid(k) else { return Ok(()) };
             let mut scene = LatticeBox::around(&tris).unwrap();
             if cut {

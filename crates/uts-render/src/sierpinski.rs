@@ -13,8 +13,8 @@
 //! too large is drawn at the ray of (8) and counted as capped.
 
 use crate::counters::Counters;
-use crate::framebuffer::{depth_key, pack, FrameBuffer};
-use crate::transform::{t2, LatticeView, VertexFx};
+use crate::framebuffer::{depth_key_of, pack, FrameBuffer};
+use crate::transform::{LatticeView, VertexFx};
 
 /// A (child) vertex with its position pointers.
 #[derive(Clone, Copy, Debug)]
@@ -110,7 +110,7 @@ pub fn stages_2_to_4(
     } else {
         cc
     };
-    let word = pack(depth_key(t2(&m.r)), code);
+    let word = pack(depth_key_of(&m.r), code);
     fb.write_min(col as u32, row as u32, word);
     c.writes += 1;
 }

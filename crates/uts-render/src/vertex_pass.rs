@@ -101,6 +101,9 @@ unsafe fn run_avx512<const INSIDE: bool>(
 fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: &mut VertexOut) {
     let c = view;
     let (w1, h1, e_near) = (view.width - 1, view.height - 1, view.e_near);
+    // All-ones when `W - 1` (`H - 1`) is odd, and its half.
+    let (wodd, hodd) = (-(w1 & 1), -(h1 & 1));
+    let (whalf, hhalf) = (w1 >> 1, h1 >> 1);
     let s = &view.scene;
     let (x0, y0, z0) = (s.min[0], s.min[1], s.min[2]);
     let (xs, ys, zs) = (
@@ -129,10 +132,14 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
         let es = e.max(1);
         let e2 = es.wrapping_mul(2);
         let inv = 1.0 / e2 as f64;
-        let az = z.wrapping_mul(2).wrapping_add(w1.wrapping_mul(es));
-        let ay = y.wrapping_mul(2).wrapping_add(h1.wrapping_mul(es));
+        // `ceil((2 z' + (W - 1) e') / 2 e') = ceil((2 z' + ((W - 1) & 1) e')
+        // / 2 e') + (W - 1) >> 1`: an integer moves out of the ceiling, so
+        // no multiply by `W - 1` (likewise for `H - 1`).
+        let az = z.wrapping_mul(2).wrapping_add(es & wodd);
+        let ay = y.wrapping_mul(2).wrapping_add(es & hodd);
         let (nz, bz) = ceil_fast(az, e2, inv);
         let (ny, by) = ceil_fast(ay, e2, inv);
+        let (nz, ny) = (nz.wrapping_add(whalf), ny.wrapping_add(hhalf));
         let ok = INSIDE
             || (((px.wrapping_sub(x0) as u32) <= xs)
                 & ((py.wrapping_sub(y0) as u32) <= ys)
