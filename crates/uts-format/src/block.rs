@@ -527,6 +527,31 @@ impl Default for DecodedBlock {
     }
 }
 
+/// The record's checksum (its header's first 44 bytes and its payload)
+/// against the stored one.
+pub(crate) fn check_record_crc(
+    rh: &RecordHeader,
+    record_header: &[u8; BLOCK_HEADER_BYTES],
+    payload: &[u8],
+    index: u32,
+    offset: u64,
+) -> Result<(), FormatError> {
+    let mut crc = Crc32::new();
+    crc.update(&record_header[..44]);
+    crc.update(payload);
+    let computed = crc.finish();
+    if computed != rh.crc {
+        return Err(FormatError::Checksum {
+            what: "block",
+            block: Some(index),
+            offset,
+            stored: rh.crc,
+            computed,
+        });
+    }
+    Ok(())
+}
+
 /// Decodes a block from its 48 record-header bytes and its payload into a
 /// reused block, checking the CRC and every "must" of format-spec §4-§7.
 /// `scratch.payload` holds the payload (exactly `payload_bytes` long; it is
@@ -543,19 +568,7 @@ pub(crate) fn decode_block_into(
     out: &mut DecodedBlock,
 ) -> Result<(), FormatError> {
     let len = scratch.payload.len();
-    let mut crc = Crc32::new();
-    crc.update(&record_header[..44]);
-    crc.update(&scratch.payload);
-    let computed = crc.finish();
-    if computed != rh.crc {
-        return Err(FormatError::Checksum {
-            what: "block",
-            block: Some(index),
-            offset,
-            stored: rh.crc,
-            computed,
-        });
-    }
+    check_record_crc(rh, record_header, &scratch.payload, index, offset)?;
     scratch.payload.extend_from_slice(&[0u8; PAD_BYTES]);
     let ctx = BlockContext {
         triangle_count: rh.triangle_count,

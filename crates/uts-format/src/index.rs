@@ -5,11 +5,15 @@
 
 use std::io::{Read, Seek, SeekFrom};
 
-use crate::block::{DecodeScratch, DecodedBlock, BLOCK_HEADER_BYTES, TAG_BLOCK, TAG_END};
+use crate::block::{
+    check_record_crc, DecodeScratch, DecodedBlock, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK,
+    TAG_END,
+};
 use crate::checksum::Crc32;
-use crate::decoder::{read_block_after_header_into, read_full};
+use crate::decoder::{read_block_after_header_into, read_full, read_payload_into};
 use crate::error::FormatError;
 use crate::header::{Header, Transport, HEADER_BYTES};
+use crate::normal_cone::NormalCone;
 use crate::trailer::{
     IndexEntry, Totals, END_FIXED_BYTES, FOOTER_BYTES, FOOTER_MAGIC, INDEX_ENTRY_BYTES,
 };
@@ -237,21 +241,97 @@ impl<R: Read + Seek> IndexedReader<R> {
             &mut self.scratch,
             out,
         )?;
+        self.check_count(i, e, out.triangles.len() as u64)
+    }
+
+    /// The triangle count of block `i` against the index.
+    fn check_count(&self, i: u32, e: IndexEntry, got: u64) -> Result<(), FormatError> {
         let want = self
             .index
             .get(i as usize + 1)
             .map_or(self.totals.triangles, |n| n.first_triangle)
             - e.first_triangle;
-        if out.triangles.len() as u64 != want {
+        if got != want {
             return Err(FormatError::BadField {
                 structure: "block",
                 block: Some(i),
                 offset: e.offset + 2,
                 field: "triangle_count",
-                value: out.triangles.len().to_string(),
+                value: got.to_string(),
                 expected: format!("{want} (from the index)"),
             });
         }
         Ok(())
+    }
+
+    /// [`IndexedReader::block_into`], unless `skip` (given the block's
+    /// stored box, `[min, max]` in lattice units, and normal cone) says the
+    /// block is not needed: then its record is still read and its header
+    /// and checksum checked (so the decision rests on verified bytes), but
+    /// the payload is not decoded, and `out` gets the index, box and cone
+    /// and no triangles. Returns whether the block was decoded
+    /// ([`IndexedReader::block_triangles`] gives a skipped block's count).
+    pub fn block_into_unless(
+        &mut self,
+        i: u32,
+        out: &mut DecodedBlock,
+        skip: impl FnOnce(&[[i32; 3]; 2], &NormalCone) -> bool,
+    ) -> Result<bool, FormatError> {
+        let e = *self.index.get(i as usize).ok_or_else(|| {
+            FormatError::InvalidInput(format!(
+                "block {i} requested, the file has {}",
+                self.index.len()
+            ))
+        })?;
+        self.r
+            .seek(SeekFrom::Start(e.offset))
+            .map_err(io(e.offset))?;
+        let mut rh = [0u8; BLOCK_HEADER_BYTES];
+        read_full(&mut self.r, &mut rh, e.offset, "block header")?;
+        if rh[0] != TAG_BLOCK {
+            return Err(FormatError::BadTag {
+                offset: e.offset,
+                tag: rh[0],
+            });
+        }
+        let parsed = RecordHeader::parse(&self.header, &rh, i, e.offset)?;
+        let cone = NormalCone::from_stored(parsed.axis_q, parsed.cos_q);
+        if !skip(&parsed.bbox, &cone) {
+            read_block_after_header_into(
+                &mut self.r,
+                &self.header,
+                &rh,
+                i,
+                e.offset,
+                &mut self.scratch,
+                out,
+            )?;
+            self.check_count(i, e, out.triangles.len() as u64)?;
+            return Ok(true);
+        }
+        read_payload_into(
+            &mut self.r,
+            parsed.payload_bytes,
+            e.offset + BLOCK_HEADER_BYTES as u64,
+            &mut self.scratch.payload,
+        )?;
+        check_record_crc(&parsed, &rh, &self.scratch.payload, i, e.offset)?;
+        self.check_count(i, e, parsed.triangle_count as u64)?;
+        out.index = i;
+        out.bbox_lsb = parsed.bbox;
+        out.normal_cone = cone;
+        out.triangles.clear();
+        Ok(false)
+    }
+
+    /// Triangles in block `i`, from the index (`None` past the last block).
+    pub fn block_triangles(&self, i: u32) -> Option<u64> {
+        let e = self.index.get(i as usize)?;
+        Some(
+            self.index
+                .get(i as usize + 1)
+                .map_or(self.totals.triangles, |n| n.first_triangle)
+                - e.first_triangle,
+        )
     }
 }

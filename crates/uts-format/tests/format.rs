@@ -235,6 +235,63 @@ fn reused_blocks_equal_fresh_ones_in_any_order() {
 }
 
 #[test]
+fn skipped_blocks_are_checked_but_not_decoded() {
+    // `block_into_unless`: a kept block equals `block_into`'s; a skipped
+    // one gets the decoded block's box and cone and no triangles, after
+    // the same checksum test (a flipped payload bit is an error either way).
+    let m = procedural::icosphere(4);
+    for opts in all_options(0.2) {
+        if opts.transport != uts_format::Transport::Raw {
+            continue;
+        }
+        let bytes = pack(&m, &opts.clone().with_block_triangles(257));
+        let streamed: Vec<_> = BlockReader::open(Cursor::new(&bytes))
+            .unwrap()
+            .map(Result::unwrap)
+            .collect();
+        let mut ir = IndexedReader::open(Cursor::new(&bytes)).unwrap();
+        let mut b = uts_format::DecodedBlock::empty();
+        for (i, want) in streamed.iter().enumerate() {
+            let i = i as u32;
+            let mut seen = None;
+            let kept = ir
+                .block_into_unless(i, &mut b, |bb, cone| {
+                    seen = Some((*bb, *cone));
+                    i % 2 == 0
+                })
+                .unwrap();
+            assert_eq!(seen, Some((want.bbox_lsb, want.normal_cone)));
+            assert_eq!(kept, i % 2 == 1);
+            assert_eq!(ir.block_triangles(i), Some(want.triangles.len() as u64));
+            if kept {
+                assert_eq!(&b, want);
+            } else {
+                assert!(b.triangles.is_empty());
+                assert_eq!(
+                    (b.index, b.bbox_lsb, b.normal_cone),
+                    (i, want.bbox_lsb, want.normal_cone)
+                );
+            }
+        }
+        assert_eq!(ir.block_triangles(streamed.len() as u32), None);
+        // A flipped bit in the last payload byte of block 1.
+        let end = ir
+            .index()
+            .get(2)
+            .map_or(bytes.len() - 64, |e| e.offset as usize);
+        let mut bad = bytes.clone();
+        bad[end - 1] ^= 0x10;
+        let mut ir = IndexedReader::open(Cursor::new(&bad)).unwrap();
+        for skip in [true, false] {
+            assert!(matches!(
+                ir.block_into_unless(1, &mut b, |_, _| skip),
+                Err(FormatError::Checksum { .. })
+            ));
+        }
+    }
+}
+
+#[test]
 fn block_bounds_and_normal_cones_are_conservative() {
     let m = procedural::icosphere(4);
     let bytes = pack(

@@ -57,5 +57,5 @@ pub use counters::Counters;
 pub use cull::{BlockBounds, NormalCone};
 pub use frame::{Frame, Hit};
 pub use options::{FaceCulling, Method, RenderOptions, Subdivision, Supersample};
-pub use renderer::{render_triangles, RenderError, RenderStats, Rendered, StreamRenderer};
+pub use renderer::{render_triangles, Fetched, RenderError, RenderStats, Rendered, StreamRenderer};
 pub use transform::{LatticeBox, LatticeView};

@@ -91,6 +91,18 @@ pub struct RenderStats {
     pub k_bits: u32,
 }
 
+/// What the fetch closure of [`StreamRenderer::render_parallel`] did with
+/// a block.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Fetched {
+    /// Decoded into the thread's buffer; its bounds when known (then the
+    /// renderer culls by them first).
+    Decoded(Option<BlockBounds>),
+    /// Not decoded: its stored bounds, which the renderer's `keep` test
+    /// rejected, and its triangle count.
+    Culled(BlockBounds, u64),
+}
+
 /// One thread's share of a parallel frame.
 #[derive(Default)]
 struct Tally {
@@ -245,8 +257,12 @@ impl StreamRenderer {
     /// fetching (decoding) its next block itself and drawing it at once,
     /// while it is in the thread's cache: `init` makes a thread's fetch
     /// state (e.g. an open file with its own index), `fetch(state, i,
-    /// tris)` puts block `i`'s triangles into `tris` (a buffer kept per
-    /// thread, so its capacity is reused) and returns its bounds. Memory: the frame buffer
+    /// tris, keep)` puts block `i`'s triangles into `tris` (a buffer kept
+    /// per thread, so its capacity is reused) and returns
+    /// [`Fetched::Decoded`] with its bounds, or, when its stored bounds are
+    /// known before decoding and `keep(bounds)` is false (the block is
+    /// culled, [`crate::cull::cull_block`]), may skip the decode and return
+    /// [`Fetched::Culled`]. Memory: the frame buffer
     /// plus one block per thread. The frame does not depend on the order
     /// or the thread count (atomic-minimum words, exact counter sums).
     /// Not for `reference` (which must keep every triangle; use
@@ -255,7 +271,13 @@ impl StreamRenderer {
     where
         E: Send,
         I: Fn() -> Result<S, E> + Sync,
-        F: Fn(&mut S, usize, &mut Vec<LatticeTriangle>) -> Result<Option<BlockBounds>, E> + Sync,
+        F: Fn(
+                &mut S,
+                usize,
+                &mut Vec<LatticeTriangle>,
+                &dyn Fn(&BlockBounds) -> bool,
+            ) -> Result<Fetched, E>
+            + Sync,
     {
         assert!(
             self.opts.method != Method::Reference,
@@ -268,6 +290,8 @@ impl StreamRenderer {
         let next = std::sync::atomic::AtomicUsize::new(0);
         let threads = rayon::current_num_threads().max(1);
         let this = &*self;
+        let back = this.opts.culling == FaceCulling::Back;
+        let keep = |b: &BlockBounds| cull_block(&this.view, b, back).is_none();
         let parts: Vec<Result<Tally, E>> = (0..threads)
             .into_par_iter()
             .map(|_| {
@@ -281,9 +305,12 @@ impl StreamRenderer {
                         break;
                     }
                     let t1 = Instant::now();
-                    let bounds = fetch(&mut state, i, &mut tris)?;
+                    let fetched = fetch(&mut state, i, &mut tris, &keep)?;
                     let t2 = Instant::now();
-                    this.draw_here(&tris, bounds.as_ref(), &mut t);
+                    match fetched {
+                        Fetched::Decoded(bounds) => this.draw_here(&tris, bounds.as_ref(), &mut t),
+                        Fetched::Culled(b, n) => this.count_culled(&b, n, &mut t),
+                    }
                     t.decode_s += (t2 - t1).as_secs_f64();
                     t.draw_s += t2.elapsed().as_secs_f64();
                 }
@@ -322,6 +349,24 @@ impl StreamRenderer {
         };
         st.threads = threads as u32;
         Ok(())
+    }
+
+    /// Counts a block that [`StreamRenderer::render_parallel`]'s fetch
+    /// culled by its bounds without decoding it (`n` triangles): the same
+    /// counts as [`StreamRenderer::draw_here`] culling it.
+    fn count_culled(&self, b: &BlockBounds, n: u64, t: &mut Tally) {
+        t.blocks += 1;
+        t.streamed += n;
+        match cull_block(&self.view, b, self.opts.culling == FaceCulling::Back) {
+            Some(Culled::View) => t.culled_view += 1,
+            Some(Culled::Facing) => t.culled_facing += 1,
+            // A fetch that skips a block `keep` accepted breaks the
+            // contract; it is counted as culled by the view.
+            None => {
+                debug_assert!(false, "a fetch skipped a block that is not culled");
+                t.culled_view += 1
+            }
+        }
     }
 
     /// Culls and draws one block on the calling thread (shared frame buffer).

@@ -7,8 +7,8 @@ use uts_format::{Lattice, LatticeTriangle};
 use uts_mesh::{procedural, Mesh};
 use uts_render::quantize::quantize_mesh;
 use uts_render::{
-    compare, render_triangles, Accuracy, BlockBounds, Camera, FaceCulling, LatticeBox, Method,
-    NormalCone, RenderOptions, Rendered, StreamRenderer, Supersample,
+    compare, render_triangles, Accuracy, BlockBounds, Camera, FaceCulling, Fetched, LatticeBox,
+    Method, NormalCone, RenderOptions, Rendered, StreamRenderer, Supersample,
 };
 
 const W: u32 = 160;
@@ -417,19 +417,25 @@ fn blocks_outside_the_view_or_facing_away_are_culled_whole() {
 
 #[test]
 fn parallel_decode_and_draw_equals_the_sequential_stream() {
-    // Blocks with their boxes (and cones that cull nothing), drawn by
-    // `render_parallel` on pools of 1 and 3 threads, in a shuffled fetch
-    // order, against `render_block` in order: the same frame and counters.
+    // Blocks with their boxes and normal cones, drawn by `render_parallel`
+    // on pools of 1 and 3 threads, in a shuffled fetch order, decoding
+    // every block or skipping those `keep` rejects, against `render_block`
+    // in order: the same frame and counters.
     let (_, l, t) = sphere(5);
     let cam = camera_at(3.0);
     let blocks: Vec<(Vec<LatticeTriangle>, BlockBounds)> = t
         .chunks(500)
         .map(|c| {
+            let (axis_q, cos_q) = uts_format::normal_cone::cone_of(c);
+            let cone = uts_format::NormalCone::from_stored(axis_q, cos_q);
             (
                 c.to_vec(),
                 BlockBounds {
                     bbox: LatticeBox::around(c).unwrap(),
-                    cone: None,
+                    cone: Some(NormalCone {
+                        axis: cone.axis,
+                        cos_half_angle: cone.cos_half_angle,
+                    }),
                 },
             )
         })
@@ -443,7 +449,8 @@ fn parallel_decode_and_draw_equals_the_sequential_stream() {
                 s.render_block(tris, Some(b));
             }
             let want = s.finish();
-            for threads in [1, 3] {
+            assert!(want.stats.blocks_culled_facing > 0);
+            for (threads, skip) in [(1, false), (3, false), (1, true), (3, true)] {
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
@@ -454,19 +461,31 @@ fn parallel_decode_and_draw_equals_the_sequential_stream() {
                     p.render_parallel(
                         n,
                         || Ok::<(), ()>(()),
-                        |_, i, out: &mut Vec<LatticeTriangle>| {
+                        |_,
+                         i,
+                         out: &mut Vec<LatticeTriangle>,
+                         keep: &dyn Fn(&BlockBounds) -> bool| {
                             let (tris, b) = &blocks[(i * 7) % n];
+                            if skip && !keep(b) {
+                                return Ok(Fetched::Culled(*b, tris.len() as u64));
+                            }
                             out.clear();
                             out.extend_from_slice(tris);
-                            Ok(Some(*b))
+                            Ok(Fetched::Decoded(Some(*b)))
                         },
                     )
                     .unwrap();
                     p.finish()
                 });
-                assert_eq!(got.frame, want.frame, "{m:?} {ss:?} {threads}");
+                assert_eq!(got.frame, want.frame, "{m:?} {ss:?} {threads} {skip}");
                 assert_eq!(got.stats.counters, want.stats.counters);
                 assert_eq!(got.stats.triangles_streamed, want.stats.triangles_streamed);
+                assert_eq!(
+                    got.stats.blocks_culled_facing,
+                    want.stats.blocks_culled_facing
+                );
+                assert_eq!(got.stats.blocks_culled_view, want.stats.blocks_culled_view);
+                assert_eq!(got.stats.blocks, want.stats.blocks);
                 assert!(got.stats.counters.writes > 0);
             }
         }

@@ -16,7 +16,7 @@ use uts_render::image_out::{write_depth_png, write_rgb_png};
 use uts_render::quantize::quantize_mesh;
 use uts_render::shade::{depth_image, normal_image, shade};
 use uts_render::{
-    compare, Accuracy, BlockBounds, Camera, FaceCulling, LatticeBox, Method, NormalCone,
+    compare, Accuracy, BlockBounds, Camera, FaceCulling, Fetched, LatticeBox, Method, NormalCone,
     RenderOptions, RenderStats, Rendered, StreamRenderer, Supersample,
 };
 
@@ -389,28 +389,37 @@ fn render_pass(
                                 )
                             })
                     },
-                    |(reader, b), i, tris| {
-                        // Decodes into the thread's reused block, then trades
+                    |(reader, b), i, tris, keep| {
+                        // A block culled by its stored bounds is read and
+                        // checksummed but not decoded; any other decodes
+                        // into the thread's reused block, then trades
                         // triangle buffers with the renderer's: both keep
                         // their capacity, so a frame allocates per thread,
                         // not per block.
-                        reader
-                            .block_into(i as u32, b)
+                        let bounds_of =
+                            |bbox: &[[i32; 3]; 2], cone: &uts_format::NormalCone| BlockBounds {
+                                bbox: LatticeBox {
+                                    min: bbox[0],
+                                    max: bbox[1],
+                                },
+                                cone: Some(NormalCone {
+                                    axis: cone.axis,
+                                    cos_half_angle: cone.cos_half_angle,
+                                }),
+                            };
+                        let decoded = reader
+                            .block_into_unless(i as u32, b, |bbox, cone| {
+                                !keep(&bounds_of(bbox, cone))
+                            })
                             .map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
+                        let n = reader.block_triangles(i as u32).unwrap_or(0);
+                        largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
+                        let bounds = bounds_of(&b.bbox_lsb, &b.normal_cone);
+                        if !decoded {
+                            return Ok(Fetched::Culled(bounds, n));
+                        }
                         std::mem::swap(&mut b.triangles, tris);
-                        largest_seen
-                            .fetch_max(tris.len() as u64, std::sync::atomic::Ordering::Relaxed);
-                        let bounds = BlockBounds {
-                            bbox: LatticeBox {
-                                min: b.bbox_lsb[0],
-                                max: b.bbox_lsb[1],
-                            },
-                            cone: Some(NormalCone {
-                                axis: b.normal_cone.axis,
-                                cos_half_angle: b.normal_cone.cos_half_angle,
-                            }),
-                        };
-                        Ok(Some(bounds))
+                        Ok(Fetched::Decoded(Some(bounds)))
                     },
                 )?;
                 let rendered = r.finish();
