@@ -1,7 +1,8 @@
 //! The frame buffer's 24-bit payload: a triangle's plane normal in
 //! octahedral encoding (Meyer et al. 2010, "On floating-point normal
 //! vectors"), 12 bits per coordinate, computed from the integer normal with
-//! integer adds, one absolute value per axis and two divisions.
+//! integer adds, one absolute value per axis and two exact divisions by
+//! one `f64` reciprocal.
 //!
 //! The angle error of the code stays below 0.08 degrees (checked by a
 //! property test), far below the faceting error of any mesh the renderer draws.
@@ -29,8 +30,23 @@ pub fn encode_i64(n: [i64; 3]) -> u32 {
     };
     // Map [-l1, l1] to [0, MAX] with rounding: (x + l1) * MAX / (2 l1).
     // |n_i| < 2^40 keeps (x + l1) MAX + l1 < 2^55: i64 suffices.
-    let q = |x: i64| (((x + l1) * MAX + l1) / (2 * l1)) as u32;
+    // The two divisions share `2 l1`: one reciprocal, then [`div_floor`].
+    let d = 2 * l1;
+    let inv = 1.0 / d as f64;
+    let q = |x: i64| div_floor((x + l1) * MAX + l1, d, inv) as u32;
     (q(u) << BITS) | q(v)
+}
+
+/// `a / b` for `0 <= a < 2^56`, `0 < b` and a quotient below `2^20`, given
+/// `inv = 1 / b` in `f64`: the estimate `a inv` is within `2^-30` of the
+/// quotient (three roundings of relative size `2^-53`), so its truncation
+/// is off by at most one, which one multiply finds. The same integer as
+/// the integer division (property-tested), without its latency.
+#[inline(always)]
+fn div_floor(a: i64, b: i64, inv: f64) -> i64 {
+    let q = (a as f64 * inv) as i64;
+    let r = a - q * b;
+    q + (r >= b) as i64 - (r < 0) as i64
 }
 
 /// Octahedral code of a floating-point vector (for the reference method).
@@ -96,6 +112,35 @@ mod tests {
             prop_assert!(angle_deg < 0.08, "angle {angle_deg} deg for {n:?}");
             let back_f = decode(encode_f64(n));
             prop_assert!(n.dot(back_f).clamp(-1.0, 1.0).acos().to_degrees() < 0.08);
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn div_floor_is_the_integer_division(
+            b in 1i64..1 << 43, q in 0i64..1 << 20, r in any::<u64>(), big in any::<bool>()
+        ) {
+            // Every quotient encode_i64 makes (numerators up to 2^55), and
+            // numerators at the division's edges (r = 0, b - 1).
+            let r = if big { (r % b as u64) as i64 } else { (r % 2) as i64 * (b - 1) };
+            let a = (q * b + r).min((1 << 56) - 1);
+            prop_assert_eq!(div_floor(a, b, 1.0 / b as f64), a / b);
+        }
+
+        #[test]
+        fn codes_equal_the_integer_division_codes(n in proptest::array::uniform3(-(1i64 << 40) + 1..1 << 40)) {
+            let l1 = n[0].abs() + n[1].abs() + n[2].abs();
+            prop_assume!(l1 != 0);
+            let (u, v) = if n[2] >= 0 {
+                (n[0], n[1])
+            } else {
+                (
+                    (l1 - n[1].abs()) * n[0].signum_or_one(),
+                    (l1 - n[0].abs()) * n[1].signum_or_one(),
+                )
+            };
+            let q = |x: i64| (((x + l1) * MAX + l1) / (2 * l1)) as u32;
+            prop_assert_eq!(encode_i64(n), (q(u) << BITS) | q(v));
         }
     }
 

@@ -235,6 +235,8 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
         if INSIDE && SMALL {
             // 3. Every triangle's outcome at once, then the hits and splits.
             let len = pass.len();
+            let mut counts = [0u64; 8];
+            let mut hits = [0u64; PASS_TRIANGLES.div_ceil(64)];
             triangle_pass::run(
                 view,
                 pass,
@@ -242,20 +244,18 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 vout,
                 cull_back,
                 &mut outcome[..len],
+                &mut counts,
+                &mut hits,
             );
             let o = &outcome[..len];
-            let count = |code: u8| o.iter().filter(|&&x| x == code).count() as u64;
-            c.degenerate += count(triangle_pass::DEGENERATE);
-            c.back_culled += count(triangle_pass::BACK);
-            c.near_culled += count(triangle_pass::NEAR);
-            c.offscreen += count(triangle_pass::OFFSCREEN);
-            c.missed += count(triangle_pass::MISSED);
-            // The hits and splits, found 64 outcomes at a time by a bit mask.
-            for (ci, chunk) in o.chunks(64).enumerate() {
-                let mut bits = 0u64;
-                for (j, &x) in chunk.iter().enumerate() {
-                    bits |= (((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as u64) << j;
-                }
+            c.degenerate += counts[triangle_pass::DEGENERATE as usize];
+            c.back_culled += counts[triangle_pass::BACK as usize];
+            c.near_culled += counts[triangle_pass::NEAR as usize];
+            c.offscreen += counts[triangle_pass::OFFSCREEN as usize];
+            c.missed += counts[triangle_pass::MISSED as usize];
+            // The hits and splits, by the pass's bit mask.
+            for (ci, &word) in hits.iter().enumerate() {
+                let mut bits = word;
                 while bits != 0 {
                     let k = ci * 64 + bits.trailing_zeros() as usize;
                     bits &= bits - 1;

@@ -15,7 +15,7 @@ use uts_format::LatticeTriangle;
 
 use crate::framebuffer::DEPTH_FRAC_BITS;
 use crate::transform::LatticeView;
-use crate::vertex_pass::VertexOut;
+use crate::vertex_pass::{VertexOut, NEAR_Y};
 
 /// Outcome: the plane normal is zero.
 pub const DEGENERATE: u8 = 1;
@@ -32,7 +32,10 @@ pub const MISSED: u8 = 6;
 /// Outcome: a hit at ray `(max N_Z - 1, max N_Y - 1)`.
 pub const HIT: u8 = 7;
 
-/// Classifies `tris` (with their vertex indices into `v`) into `out`.
+/// Classifies `tris` (with their vertex indices into `v`) into `out`, adds
+/// the number of each outcome to `counts` (indexed by code), and sets bit
+/// `k % 64` of `hits[k / 64]` exactly for the triangles `k` that hit or
+/// split (`hits` needs `ceil(n / 64)` words; they are overwritten).
 pub fn run(
     view: &LatticeView,
     tris: &[LatticeTriangle],
@@ -40,21 +43,24 @@ pub fn run(
     v: &VertexOut,
     cull_back: bool,
     out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::cpu_features::has_avx512() {
             // SAFETY: the CPU has every feature `run_avx512` is compiled
             // for (F, DQ, VL, BW), checked just above.
-            unsafe { run_avx512(view, tris, idx, v, cull_back, out) };
+            unsafe { run_avx512(view, tris, idx, v, cull_back, out, counts, hits) };
             return;
         }
     }
-    run_any(view, tris, idx, v, cull_back, out);
+    run_any(view, tris, idx, v, cull_back, out, counts, hits);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+#[allow(clippy::too_many_arguments)]
 unsafe fn run_avx512(
     view: &LatticeView,
     tris: &[LatticeTriangle],
@@ -62,11 +68,14 @@ unsafe fn run_avx512(
     v: &VertexOut,
     cull_back: bool,
     out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
 ) {
-    run_any(view, tris, idx, v, cull_back, out);
+    run_any(view, tris, idx, v, cull_back, out, counts, hits);
 }
 
 #[inline(always)]
+#[allow(clippy::too_many_arguments)]
 fn run_any(
     view: &LatticeView,
     tris: &[LatticeTriangle],
@@ -74,17 +83,20 @@ fn run_any(
     v: &VertexOut,
     cull_back: bool,
     out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
 ) {
     let n = tris.len().min(idx.len()).min(out.len());
-    let (w, h, en) = (view.width as i32, view.height as i32, view.e_near);
+    let (w, h) = (view.width as i32, view.height as i32);
     let hi = view.h_i;
     let hf = view.h_frac_fx;
     for k in 0..n {
         let t = &tris[k];
         let [ia, ib, ic, _] = idx[k].map(|i| i as usize & (crate::vertex_pass::MAX_VERTICES - 1));
-        let (ea, eb, ec) = (v.e[ia], v.e[ib], v.e[ic]);
-        let (za, zb, zc) = (v.nz[ia], v.nz[ib], v.nz[ic]);
-        let (ya, yb, yc) = (v.ny[ia], v.ny[ib], v.ny[ic]);
+        // Both pointers and the near flag in one word per corner.
+        let (pa, pb, pc) = (v.nzy[ia], v.nzy[ib], v.nzy[ic]);
+        let (za, zb, zc) = (pa as u32 as i32, pb as u32 as i32, pc as u32 as i32);
+        let (ya, yb, yc) = ((pa >> 32) as i32, (pb >> 32) as i32, (pc >> 32) as i32);
         let u = [
             t[1][0].wrapping_sub(t[0][0]),
             t[1][1].wrapping_sub(t[0][1]),
@@ -106,7 +118,7 @@ fn run_any(
             .wrapping_add((n2 as i64).wrapping_mul(r(2)));
         let degenerate = (n0 | n1 | n2) == 0;
         let away = cull_back & (dot >= 0);
-        let near = (ea <= en) | (eb <= en) | (ec <= en);
+        let near = (ya == NEAR_Y) | (yb == NEAR_Y) | (yc == NEAR_Y);
         let zmin = za.min(zb).min(zc);
         let zmax = za.max(zb).max(zc);
         let ymin = ya.min(yb).min(yc);
@@ -138,5 +150,18 @@ fn run_any(
             o7
         };
         out[k] = o;
+    }
+    // The counts and the hit mask in the same (SIMD-compiled) function:
+    // byte compares, eight or 64 outcomes at a time.
+    let out = &out[..n];
+    for code in [DEGENERATE, BACK, NEAR, SPLIT, OFFSCREEN, MISSED, HIT] {
+        counts[code as usize] += out.iter().filter(|&&x| x == code).count() as u64;
+    }
+    for (chunk, word) in out.chunks(64).zip(hits.iter_mut()) {
+        let mut bits = 0u64;
+        for (j, &x) in chunk.iter().enumerate() {
+            bits |= (((x == HIT) | (x == SPLIT)) as u64) << j;
+        }
+        *word = bits;
     }
 }

@@ -33,7 +33,15 @@ pub struct VertexOut {
     pub nz: [i32; MAX_VERTICES],
     /// `N_Y`, clamped likewise.
     pub ny: [i32; MAX_VERTICES],
+    /// Both pointers in one word for the triangle pass: `N_Z` in the low
+    /// 32 bits and `N_Y` in the high ones, or [`NEAR_Y`] there when `e' <=
+    /// e_near` (or the vertex is outside the scene box).
+    pub nzy: [u64; MAX_VERTICES],
 }
+
+/// The high half of [`VertexOut::nzy`] for a vertex at or behind the near
+/// plane (no pointer takes it: they are clamped to `±2^30`).
+pub const NEAR_Y: i32 = i32::MIN;
 
 impl Default for VertexOut {
     fn default() -> Self {
@@ -43,6 +51,7 @@ impl Default for VertexOut {
             e: [0; MAX_VERTICES],
             nz: [0; MAX_VERTICES],
             ny: [0; MAX_VERTICES],
+            nzy: [0; MAX_VERTICES],
         }
     }
 }
@@ -115,6 +124,7 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
     let (qx, qy, qz) = (&q.x[..n], &q.y[..n], &q.z[..n]);
     let (oz, oy) = (&mut out.z[..n], &mut out.y[..n]);
     let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
+    let onzy = &mut out.nzy[..n];
     for i in 0..n {
         let (px, py, pz) = (qx[i], qy[i], qz[i]);
         let d0 = (px as i64).wrapping_sub(c.h_i[0]);
@@ -148,8 +158,14 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
         oz[i] = z;
         oy[i] = y;
         oe[i] = if ok { e } else { i64::MIN };
-        onz[i] = nz.clamp(-CLAMP, CLAMP) as i32;
-        ony[i] = ny.clamp(-CLAMP, CLAMP) as i32;
+        let (nz, ny) = (
+            nz.clamp(-CLAMP, CLAMP) as i32,
+            ny.clamp(-CLAMP, CLAMP) as i32,
+        );
+        onz[i] = nz;
+        ony[i] = ny;
+        let y = if ok & (e > e_near) { ny } else { NEAR_Y };
+        onzy[i] = (nz as u32 as u64) | ((y as u32 as u64) << 32);
     }
     if any_big {
         // The rare vertices far off-screen: the exact integer division.
@@ -160,8 +176,11 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
             }
             let [z, y, _] = view.project(&[qx[i], qy[i], qz[i]]);
             let e2 = 2 * e;
-            onz[i] = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
-            ony[i] = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            let nz = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            let ny = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            onz[i] = nz;
+            ony[i] = ny;
+            onzy[i] = (nz as u32 as u64) | ((ny as u32 as u64) << 32);
         }
     }
 }
