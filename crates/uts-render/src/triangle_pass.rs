@@ -36,6 +36,7 @@ pub const HIT: u8 = 7;
 /// the number of each outcome to `counts` (indexed by code), and sets bit
 /// `k % 64` of `hits[k / 64]` exactly for the triangles `k` that hit or
 /// split (`hits` needs `ceil(n / 64)` words; they are overwritten).
+#[allow(clippy::too_many_arguments)]
 pub fn run(
     view: &LatticeView,
     tris: &[LatticeTriangle],
