@@ -117,6 +117,60 @@ pub fn draw_block(
     }
 }
 
+/// How `t` continues the strip of `prev`: `(bc, ca)`, `bc` when `t = [c,
+/// b, _]` and `ca` when `t = [a, c, _]` for `prev = [a, b, c]` (both when
+/// `prev` repeats a corner so that both hold).
+#[inline(always)]
+fn strip_links(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        strip_links_sse2(prev, t)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        strip_links_portable(prev, t)
+    }
+}
+
+/// [`strip_links`] by comparing lattice points one by one (any target).
+#[inline(always)]
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+fn strip_links_portable(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool) {
+    (
+        same(&t[0], &prev[2]) & same(&t[1], &prev[1]),
+        same(&t[0], &prev[0]) & same(&t[1], &prev[2]),
+    )
+}
+
+/// [`strip_links`] in SSE2 (part of every x86-64 CPU): a triangle's
+/// corners 0, 1 and 2 are three 16-byte loads at bytes 0, 12 and 20 (the
+/// last shuffled into place), each pair of corners compared in one
+/// instruction, lanes 0-2 read by one mask.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn strip_links_sse2(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(std::mem::size_of::<LatticeTriangle>() == 36);
+    // SAFETY: every load reads 16 bytes at offset 0, 12 or 20 of a 36-byte
+    // triangle (unaligned loads; SSE2 is in the x86-64 baseline).
+    unsafe {
+        let at = |x: &LatticeTriangle, o: usize| {
+            _mm_loadu_si128((x as *const LatticeTriangle).cast::<u8>().add(o).cast())
+        };
+        let (t0, t1) = (at(t, 0), at(t, 12));
+        let (p0, p1) = (at(prev, 0), at(prev, 12));
+        // Bytes 20..36 are [z1, x2, y2, z2]; lanes 1, 2, 3 to 0, 1, 2.
+        let p2 = _mm_shuffle_epi32::<0b00_11_10_01>(at(prev, 20));
+        let lanes = |a: __m128i, b: __m128i| {
+            _mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(a, b))) & 7 == 7
+        };
+        (
+            lanes(_mm_cmpeq_epi32(t0, p2), _mm_cmpeq_epi32(t1, p1)),
+            lanes(_mm_cmpeq_epi32(t0, p0), _mm_cmpeq_epi32(t1, p2)),
+        )
+    }
+}
+
 /// Two lattice points equal, compared as one 64-bit and one 32-bit word.
 #[inline(always)]
 fn same(p: &LatticePoint, q: &LatticePoint) -> bool {
@@ -397,8 +451,7 @@ fn vertex_list(
     let mut nv = 3usize;
     for k in 1..n {
         let (prev, t) = (&pass[k - 1], &pass[k]);
-        let bc = same(&t[0], &prev[2]) & same(&t[1], &prev[1]);
-        let ca = same(&t[0], &prev[0]) & same(&t[1], &prev[2]);
+        let (bc, ca) = strip_links(prev, t);
         if bc | ca {
             let (ia, ib) = if bc { (pi[2], pi[1]) } else { (pi[0], pi[2]) };
             pi = [ia, ib, nv as u16, 0];
@@ -502,6 +555,21 @@ mod tests {
             }
         }
         (fb.words(), c)
+    }
+
+    proptest! {
+        /// Both forms of the strip test agree, on triangles that share
+        /// corners (equal in some coordinates only, too) with their
+        /// predecessor.
+        #[test]
+        fn strip_links_agree(v in proptest::collection::vec(proptest::array::uniform3(0i32..3), 6), pick in proptest::collection::vec(0usize..6, 6)) {
+            let p = |i: usize| v[pick[i]];
+            let prev = [p(0), p(1), p(2)];
+            let t = [p(3), p(4), p(5)];
+            prop_assert_eq!(strip_links(&prev, &t), strip_links_portable(&prev, &t));
+            let want = (t[0] == prev[2] && t[1] == prev[1], t[0] == prev[0] && t[1] == prev[2]);
+            prop_assert_eq!(strip_links_portable(&prev, &t), want);
+        }
     }
 
     proptest! {
