@@ -171,6 +171,31 @@ fn strip_links_sse2(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool)
     }
 }
 
+/// Lists corner 2 of `t` as vertex `i` of `vin` (one 16-byte load,
+/// shuffle and store on x86-64; lane 3 holds corner 1's z, never read).
+#[inline(always)]
+fn put_corner2(vin: &mut VertexIn, i: usize, t: &LatticeTriangle) {
+    let slot = &mut vin.p[i & (vertex_pass::MAX_VERTICES - 1)];
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: a 16-byte load at byte 20 of a 36-byte triangle and a
+        // 16-byte store into a `[i32; 4]` (unaligned forms; SSE2 is in the
+        // x86-64 baseline).
+        unsafe {
+            let v = _mm_loadu_si128((t as *const LatticeTriangle).cast::<u8>().add(20).cast());
+            _mm_storeu_si128(
+                slot.as_mut_ptr().cast(),
+                _mm_shuffle_epi32::<0b00_11_10_01>(v),
+            );
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        *slot = [t[2][0], t[2][1], t[2][2], 0];
+    }
+}
+
 /// Two lattice points equal, compared as one 64-bit and one 32-bit word.
 #[inline(always)]
 fn same(p: &LatticePoint, q: &LatticePoint) -> bool {
@@ -437,10 +462,7 @@ fn vertex_list(
         return 0;
     }
     let put = |vin: &mut VertexIn, i: usize, q: &LatticePoint| {
-        let i = i & (vertex_pass::MAX_VERTICES - 1);
-        vin.x[i] = q[0];
-        vin.y[i] = q[1];
-        vin.z[i] = q[2];
+        vin.p[i & (vertex_pass::MAX_VERTICES - 1)] = [q[0], q[1], q[2], 0];
     };
     let t = &pass[0];
     put(vin, 0, &t[0]);
@@ -455,7 +477,7 @@ fn vertex_list(
         if bc | ca {
             let (ia, ib) = if bc { (pi[2], pi[1]) } else { (pi[0], pi[2]) };
             pi = [ia, ib, nv as u16, 0];
-            put(vin, nv, &t[2]);
+            put_corner2(vin, nv, t);
             nv += 1;
         } else {
             put(vin, nv, &t[0]);

@@ -56,22 +56,17 @@ impl Default for VertexOut {
     }
 }
 
-/// Lattice coordinates of the vertices of a pass.
+/// Lattice coordinates of the vertices of a pass, `[x, y, z, _]` each (16
+/// bytes: one vector store per vertex; the fourth lane is not read).
 pub struct VertexIn {
-    /// x.
-    pub x: [i32; MAX_VERTICES],
-    /// y.
-    pub y: [i32; MAX_VERTICES],
-    /// z.
-    pub z: [i32; MAX_VERTICES],
+    /// The points.
+    pub p: [[i32; 4]; MAX_VERTICES],
 }
 
 impl Default for VertexIn {
     fn default() -> Self {
         VertexIn {
-            x: [0; MAX_VERTICES],
-            y: [0; MAX_VERTICES],
-            z: [0; MAX_VERTICES],
+            p: [[0; 4]; MAX_VERTICES],
         }
     }
 }
@@ -121,12 +116,12 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
         s.max[2].wrapping_sub(z0) as u32,
     );
     let mut any_big = false;
-    let (qx, qy, qz) = (&q.x[..n], &q.y[..n], &q.z[..n]);
+    let qp = &q.p[..n];
     let (oz, oy) = (&mut out.z[..n], &mut out.y[..n]);
     let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
     let onzy = &mut out.nzy[..n];
     for i in 0..n {
-        let (px, py, pz) = (qx[i], qy[i], qz[i]);
+        let [px, py, pz, _] = qp[i];
         let d0 = (px as i64).wrapping_sub(c.h_i[0]);
         let d1 = (py as i64).wrapping_sub(c.h_i[1]);
         let d2 = (pz as i64).wrapping_sub(c.h_i[2]);
@@ -174,7 +169,8 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
             if e == i64::MIN || e <= e_near {
                 continue;
             }
-            let [z, y, _] = view.project(&[qx[i], qy[i], qz[i]]);
+            let [px, py, pz, _] = qp[i];
+            let [z, y, _] = view.project(&[px, py, pz]);
             let e2 = 2 * e;
             let nz = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
             let ny = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
