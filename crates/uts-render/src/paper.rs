@@ -612,7 +612,16 @@ mod tests {
             cut in any::<bool>(),
             back in any::<bool>(),
             odd in (0u32..2, 0u32..2),
+            snap in any::<bool>(),
         ) {
+            // Snapped: an axis-aligned view from a lattice point, where
+            // many pointer quotients are exact integers (the vertex pass's
+            // exact fallback).
+            let (eye, look) = if snap {
+                ([0.0, 0.0, eye[2].abs().max(0.5).round()], [0.0; 3])
+            } else {
+                (eye, look)
+            };
             let lat = Lattice::new(DVec3::ZERO, 1e-3);
             let tris = strips(seed, 3000, [0, 0, 0], step);
             // Even and odd sizes: the vertex pass moves `(W - 1) >> 1` out of
