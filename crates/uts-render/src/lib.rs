@@ -32,7 +32,7 @@ pub mod bvh;
 pub mod camera;
 pub mod compare;
 pub mod counters;
-mod cpu_features;
+pub mod cpu_features;
 pub mod cull;
 pub mod exact;
 pub mod frame;

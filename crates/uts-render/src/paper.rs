@@ -274,7 +274,9 @@ fn kernel<const INSIDE: bool, const SMALL: bool>(
     c: &mut Counters,
 ) {
     SCRATCH.with(|s| match s.try_borrow_mut() {
-        Ok(mut s) => kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c),
+        Ok(mut s) => {
+            kernel_dispatch::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c)
+        }
         // Re-entered on this thread (cannot happen today): fresh buffers.
         Err(_) => {
             let mut s = Box::new(Scratch {
@@ -286,6 +288,46 @@ fn kernel<const INSIDE: bool, const SMALL: bool>(
             kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c)
         }
     })
+}
+
+/// [`kernel_in`] compiled for AVX-512 (with BMI and LZCNT, which every
+/// AVX-512 CPU has) where the CPU has it, so that the scalar parts around
+/// the SIMD passes get the wider instruction set too; the generic build
+/// elsewhere. Same results either way.
+#[inline(always)]
+fn kernel_dispatch<const INSIDE: bool, const SMALL: bool>(
+    s: &mut Scratch,
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    tris: &[LatticeTriangle],
+    culling: FaceCulling,
+    subdivision: Subdivision,
+    c: &mut Counters,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu_features::has_avx512_bmi() {
+            // SAFETY: the CPU has every feature `kernel_avx512` is compiled
+            // for, checked just above.
+            unsafe { kernel_avx512::<INSIDE, SMALL>(s, view, fb, tris, culling, subdivision, c) };
+            return;
+        }
+    }
+    kernel_in::<INSIDE, SMALL>(s, view, fb, tris, culling, subdivision, c)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn kernel_avx512<const INSIDE: bool, const SMALL: bool>(
+    s: &mut Scratch,
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    tris: &[LatticeTriangle],
+    culling: FaceCulling,
+    subdivision: Subdivision,
+    c: &mut Counters,
+) {
+    kernel_in::<INSIDE, SMALL>(s, view, fb, tris, culling, subdivision, c)
 }
 
 #[inline(always)]
@@ -638,6 +680,13 @@ mod tests {
             let want = run(&view, &tris, culling, sub, 0);
             prop_assert_eq!(&run(&view, &tris, culling, sub, 1), &want);
             prop_assert_eq!(&run(&view, &tris, culling, sub, 2), &want);
+            // The portable build of the same paths (the generic code that
+            // CPUs without AVX-512 run).
+            crate::cpu_features::force_portable(true);
+            let portable = (run(&view, &tris, culling, sub, 1), run(&view, &tris, culling, sub, 2));
+            crate::cpu_features::force_portable(false);
+            prop_assert_eq!(&portable.0, &want);
+            prop_assert_eq!(&portable.1, &want);
         }
     }
 }
