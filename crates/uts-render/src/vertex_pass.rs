@@ -120,6 +120,8 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
     let (oz, oy) = (&mut out.z[..n], &mut out.y[..n]);
     let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
     let onzy = &mut out.nzy[..n];
+    // Two loops, so that each keeps its values in registers and more
+    // iterations overlap: stage 1, then the pointers.
     for i in 0..n {
         let [px, py, pz, _] = qp[i];
         let d0 = (px as i64).wrapping_sub(c.h_i[0]);
@@ -131,9 +133,18 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
                 .wrapping_add(a[2].wrapping_mul(d2))
                 .wrapping_add(b)
         };
-        let z = dot(&c.a_z, c.b_z);
-        let y = dot(&c.a_y, c.b_y);
+        let ok = INSIDE
+            || (((px.wrapping_sub(x0) as u32) <= xs)
+                & ((py.wrapping_sub(y0) as u32) <= ys)
+                & ((pz.wrapping_sub(z0) as u32) <= zs));
+        oz[i] = dot(&c.a_z, c.b_z);
+        oy[i] = dot(&c.a_y, c.b_y);
+        // Inside the scene box `|e'| < 2^56`, so `i64::MIN` marks the rest.
         let e = dot(&c.a_e, c.b_e);
+        oe[i] = if ok { e } else { i64::MIN };
+    }
+    for i in 0..n {
+        let (z, y, e) = (oz[i], oy[i], oe[i]);
         let es = e.max(1);
         let e2 = es.wrapping_mul(2);
         let inv = 1.0 / e2 as f64;
@@ -145,21 +156,16 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
         let (nz, bz) = ceil_fast(az, e2, inv);
         let (ny, by) = ceil_fast(ay, e2, inv);
         let (nz, ny) = (nz.wrapping_add(whalf), ny.wrapping_add(hhalf));
-        let ok = INSIDE
-            || (((px.wrapping_sub(x0) as u32) <= xs)
-                & ((py.wrapping_sub(y0) as u32) <= ys)
-                & ((pz.wrapping_sub(z0) as u32) <= zs));
-        any_big |= (bz | by) & ok & (e > e_near);
-        oz[i] = z;
-        oy[i] = y;
-        oe[i] = if ok { e } else { i64::MIN };
+        // In front of the near plane (and inside the box: `i64::MIN` is not).
+        let front = e > e_near;
+        any_big |= (bz | by) & front;
         let (nz, ny) = (
             nz.clamp(-CLAMP, CLAMP) as i32,
             ny.clamp(-CLAMP, CLAMP) as i32,
         );
         onz[i] = nz;
         ony[i] = ny;
-        let y = if ok & (e > e_near) { ny } else { NEAR_Y };
+        let y = if front { ny } else { NEAR_Y };
         onzy[i] = (nz as u32 as u64) | ((y as u32 as u64) << 32);
     }
     if any_big {
