@@ -26,11 +26,11 @@
 use uts_format::{LatticePoint, LatticeTriangle};
 
 use crate::counters::Counters;
-use crate::framebuffer::{depth_key, FrameBuffer, DEPTH_FRAC_BITS};
+use crate::framebuffer::{depth_key_of, FrameBuffer, DEPTH_FRAC_BITS};
 use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::sierpinski::{self, Vp};
-use crate::transform::{t2, LatticeBox, LatticeView, VertexFx};
+use crate::transform::{LatticeBox, LatticeView, VertexFx};
 use crate::triangle::{plane_normal, plane_normal_small, prepare};
 use crate::triangle_pass;
 use crate::vertex_pass::{self, VertexIn, VertexOut};
@@ -117,6 +117,85 @@ pub fn draw_block(
     }
 }
 
+/// How `t` continues the strip of `prev`: `(bc, ca)`, `bc` when `t = [c,
+/// b, _]` and `ca` when `t = [a, c, _]` for `prev = [a, b, c]` (both when
+/// `prev` repeats a corner so that both hold).
+#[inline(always)]
+fn strip_links(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        strip_links_sse2(prev, t)
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        strip_links_portable(prev, t)
+    }
+}
+
+/// [`strip_links`] by comparing lattice points one by one (any target).
+#[inline(always)]
+#[cfg_attr(target_arch = "x86_64", allow(dead_code))]
+fn strip_links_portable(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool) {
+    (
+        same(&t[0], &prev[2]) & same(&t[1], &prev[1]),
+        same(&t[0], &prev[0]) & same(&t[1], &prev[2]),
+    )
+}
+
+/// [`strip_links`] in SSE2 (part of every x86-64 CPU): a triangle's
+/// corners 0, 1 and 2 are three 16-byte loads at bytes 0, 12 and 20 (the
+/// last shuffled into place), each pair of corners compared in one
+/// instruction, lanes 0-2 read by one mask.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+fn strip_links_sse2(prev: &LatticeTriangle, t: &LatticeTriangle) -> (bool, bool) {
+    use std::arch::x86_64::*;
+    const _: () = assert!(std::mem::size_of::<LatticeTriangle>() == 36);
+    // SAFETY: every load reads 16 bytes at offset 0, 12 or 20 of a 36-byte
+    // triangle (unaligned loads; SSE2 is in the x86-64 baseline).
+    unsafe {
+        let at = |x: &LatticeTriangle, o: usize| {
+            _mm_loadu_si128((x as *const LatticeTriangle).cast::<u8>().add(o).cast())
+        };
+        let (t0, t1) = (at(t, 0), at(t, 12));
+        let (p0, p1) = (at(prev, 0), at(prev, 12));
+        // Bytes 20..36 are [z1, x2, y2, z2]; lanes 1, 2, 3 to 0, 1, 2.
+        let p2 = _mm_shuffle_epi32::<0b00_11_10_01>(at(prev, 20));
+        let lanes = |a: __m128i, b: __m128i| {
+            _mm_movemask_ps(_mm_castsi128_ps(_mm_and_si128(a, b))) & 7 == 7
+        };
+        (
+            lanes(_mm_cmpeq_epi32(t0, p2), _mm_cmpeq_epi32(t1, p1)),
+            lanes(_mm_cmpeq_epi32(t0, p0), _mm_cmpeq_epi32(t1, p2)),
+        )
+    }
+}
+
+/// Lists corner 2 of `t` as vertex `i` of `vin` (one 16-byte load,
+/// shuffle and store on x86-64; lane 3 holds corner 1's z, never read).
+#[inline(always)]
+fn put_corner2(vin: &mut VertexIn, i: usize, t: &LatticeTriangle) {
+    let slot = &mut vin.p[i & (vertex_pass::MAX_VERTICES - 1)];
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: a 16-byte load at byte 20 of a 36-byte triangle and a
+        // 16-byte store into a `[i32; 4]` (unaligned forms; SSE2 is in the
+        // x86-64 baseline).
+        unsafe {
+            let v = _mm_loadu_si128((t as *const LatticeTriangle).cast::<u8>().add(20).cast());
+            _mm_storeu_si128(
+                slot.as_mut_ptr().cast(),
+                _mm_shuffle_epi32::<0b00_11_10_01>(v),
+            );
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        *slot = [t[2][0], t[2][1], t[2][2], 0];
+    }
+}
+
 /// Two lattice points equal, compared as one 64-bit and one 32-bit word.
 #[inline(always)]
 fn same(p: &LatticePoint, q: &LatticePoint) -> bool {
@@ -133,18 +212,16 @@ const PASS_TRIANGLES: usize = vertex_pass::MAX_VERTICES / 3;
 struct Scratch {
     vin: VertexIn,
     vout: VertexOut,
-    idx: [[u16; 3]; PASS_TRIANGLES],
+    idx: [[u16; 4]; PASS_TRIANGLES],
     outcome: [u8; PASS_TRIANGLES],
-    list: [u16; PASS_TRIANGLES],
 }
 
 thread_local! {
     static SCRATCH: std::cell::RefCell<Box<Scratch>> = std::cell::RefCell::new(Box::new(Scratch {
         vin: VertexIn::default(),
         vout: VertexOut::default(),
-        idx: [[0; 3]; PASS_TRIANGLES],
+        idx: [[0; 4]; PASS_TRIANGLES],
         outcome: [0; PASS_TRIANGLES],
-        list: [0; PASS_TRIANGLES],
     }));
 }
 
@@ -197,19 +274,60 @@ fn kernel<const INSIDE: bool, const SMALL: bool>(
     c: &mut Counters,
 ) {
     SCRATCH.with(|s| match s.try_borrow_mut() {
-        Ok(mut s) => kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c),
+        Ok(mut s) => {
+            kernel_dispatch::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c)
+        }
         // Re-entered on this thread (cannot happen today): fresh buffers.
         Err(_) => {
             let mut s = Box::new(Scratch {
                 vin: VertexIn::default(),
                 vout: VertexOut::default(),
-                idx: [[0; 3]; PASS_TRIANGLES],
+                idx: [[0; 4]; PASS_TRIANGLES],
                 outcome: [0; PASS_TRIANGLES],
-                list: [0; PASS_TRIANGLES],
             });
             kernel_in::<INSIDE, SMALL>(&mut s, view, fb, tris, culling, subdivision, c)
         }
     })
+}
+
+/// [`kernel_in`] compiled for AVX-512 (with BMI and LZCNT, which every
+/// AVX-512 CPU has) where the CPU has it, so that the scalar parts around
+/// the SIMD passes get the wider instruction set too; the generic build
+/// elsewhere. Same results either way.
+#[inline(always)]
+fn kernel_dispatch<const INSIDE: bool, const SMALL: bool>(
+    s: &mut Scratch,
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    tris: &[LatticeTriangle],
+    culling: FaceCulling,
+    subdivision: Subdivision,
+    c: &mut Counters,
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu_features::has_avx512_bmi() {
+            // SAFETY: the CPU has every feature `kernel_avx512` is compiled
+            // for, checked just above.
+            unsafe { kernel_avx512::<INSIDE, SMALL>(s, view, fb, tris, culling, subdivision, c) };
+            return;
+        }
+    }
+    kernel_in::<INSIDE, SMALL>(s, view, fb, tris, culling, subdivision, c)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw,bmi1,bmi2,lzcnt,popcnt")]
+unsafe fn kernel_avx512<const INSIDE: bool, const SMALL: bool>(
+    s: &mut Scratch,
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    tris: &[LatticeTriangle],
+    culling: FaceCulling,
+    subdivision: Subdivision,
+    c: &mut Counters,
+) {
+    kernel_in::<INSIDE, SMALL>(s, view, fb, tris, culling, subdivision, c)
 }
 
 #[inline(always)]
@@ -229,56 +347,17 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
         vout,
         idx,
         outcome,
-        list,
     } = s;
     for pass in tris.chunks(PASS_TRIANGLES) {
         // 1. The vertex list.
-        let mut nv = 0usize;
-        let mut pi = [0u16; 3];
-        let mut prev: &LatticeTriangle = &pass[0];
-        for (k, t) in pass.iter().enumerate() {
-            let first = k == 0;
-            let bc = !first & same(&t[0], &prev[2]) & same(&t[1], &prev[1]);
-            let ca = !first & same(&t[0], &prev[0]) & same(&t[1], &prev[2]);
-            let reuse = bc | ca;
-            let put = |vin: &mut VertexIn, i: usize, q: &LatticePoint| {
-                vin.x[i] = q[0];
-                vin.y[i] = q[1];
-                vin.z[i] = q[2];
-            };
-            let base = nv;
-            put(vin, base, &t[0]);
-            put(vin, base + 1, &t[1]);
-            nv += if reuse { 0 } else { 2 };
-            put(vin, nv, &t[2]);
-            let ia = if reuse {
-                if bc {
-                    pi[2]
-                } else {
-                    pi[0]
-                }
-            } else {
-                base as u16
-            };
-            let ib = if reuse {
-                if bc {
-                    pi[1]
-                } else {
-                    pi[2]
-                }
-            } else {
-                base as u16 + 1
-            };
-            pi = [ia, ib, nv as u16];
-            idx[k] = pi;
-            nv += 1;
-            prev = t;
-        }
+        let nv = vertex_list(pass, vin, idx);
         // 2. Stage 1 and the pointers of the listed vertices.
         vertex_pass::run::<INSIDE>(view, vin, nv, vout);
         if INSIDE && SMALL {
             // 3. Every triangle's outcome at once, then the hits and splits.
             let len = pass.len();
+            let mut counts = [0u64; 8];
+            let mut hits = [0u64; PASS_TRIANGLES.div_ceil(64)];
             triangle_pass::run(
                 view,
                 pass,
@@ -286,59 +365,51 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
                 vout,
                 cull_back,
                 &mut outcome[..len],
+                &mut counts,
+                &mut hits,
             );
             let o = &outcome[..len];
-            // One pass: the outcome counts as eight 8-bit lanes of one word
-            // (a code `x < 8` adds `1 << 8 x`; at most 255 per chunk, so no
-            // lane overflows) and the list of triangles that hit or split.
-            let mut per_code = [0u64; 8];
-            let mut m = 0usize;
-            for (ci, chunk) in o.chunks(255).enumerate() {
-                let mut lanes = 0u64;
-                for (j, &x) in chunk.iter().enumerate() {
-                    lanes += 1u64 << (8 * (x & 7));
-                    list[m] = (ci * 255 + j) as u16;
-                    m += ((x == triangle_pass::HIT) | (x == triangle_pass::SPLIT)) as usize;
+            c.degenerate += counts[triangle_pass::DEGENERATE as usize];
+            c.back_culled += counts[triangle_pass::BACK as usize];
+            c.near_culled += counts[triangle_pass::NEAR as usize];
+            c.offscreen += counts[triangle_pass::OFFSCREEN as usize];
+            c.missed += counts[triangle_pass::MISSED as usize];
+            // The hits and splits, by the pass's bit mask.
+            for (ci, &word) in hits.iter().enumerate() {
+                let mut bits = word;
+                while bits != 0 {
+                    let k = ci * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let t = &pass[k];
+                    if o[k] == triangle_pass::SPLIT {
+                        let code = normal_code::encode_i64(plane_normal(t));
+                        let [ia, ib, ic, _] = idx[k];
+                        let v = [
+                            split_vertex(view, vout, ia as usize, &t[0]),
+                            split_vertex(view, vout, ib as usize, &t[1]),
+                            split_vertex(view, vout, ic as usize, &t[2]),
+                        ];
+                        sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
+                        continue;
+                    }
+                    let [ia, ib, ic, _] =
+                        idx[k].map(|i| i as usize & (vertex_pass::MAX_VERTICES - 1));
+                    let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
+                    let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
+                    let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
+                    let m = nearest_corner(ea, eb, ec);
+                    let key = depth_key_of(&view.relative(&t[m]));
+                    fb.write_min_lazy(col as u32, row as u32, key, || {
+                        normal_code::encode_i64(plane_normal(t))
+                    });
+                    c.writes += 1;
                 }
-                for (code, n) in per_code.iter_mut().enumerate() {
-                    *n += (lanes >> (8 * code)) & 0xff;
-                }
-            }
-            c.degenerate += per_code[triangle_pass::DEGENERATE as usize];
-            c.back_culled += per_code[triangle_pass::BACK as usize];
-            c.near_culled += per_code[triangle_pass::NEAR as usize];
-            c.offscreen += per_code[triangle_pass::OFFSCREEN as usize];
-            c.missed += per_code[triangle_pass::MISSED as usize];
-            for &k in &list[..m] {
-                let k = k as usize;
-                let t = &pass[k];
-                if o[k] == triangle_pass::SPLIT {
-                    let code = normal_code::encode_i64(plane_normal(t));
-                    let [ia, ib, ic] = idx[k];
-                    let v = [
-                        split_vertex(view, vout, ia as usize, &t[0]),
-                        split_vertex(view, vout, ib as usize, &t[1]),
-                        split_vertex(view, vout, ic as usize, &t[2]),
-                    ];
-                    sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
-                    continue;
-                }
-                let [ia, ib, ic] = idx[k].map(|i| i as usize);
-                let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
-                let col = vout.nz[ia].max(vout.nz[ib]).max(vout.nz[ic]) - 1;
-                let row = vout.ny[ia].max(vout.ny[ib]).max(vout.ny[ic]) - 1;
-                let m = nearest_corner(ea, eb, ec);
-                let key = depth_key(t2(&view.relative(&t[m])));
-                fb.write_min_lazy(col as u32, row as u32, key, || {
-                    normal_code::encode_i64(plane_normal(t))
-                });
-                c.writes += 1;
             }
             continue;
         }
         // 3. Per triangle.
         for (k, t) in pass.iter().enumerate() {
-            let [ia, ib, ic] = idx[k].map(|i| i as usize);
+            let [ia, ib, ic, _] = idx[k].map(|i| i as usize);
             let (ea, eb, ec) = (vout.e[ia], vout.e[ib], vout.e[ic]);
             if !INSIDE && ((ea == i64::MIN) | (eb == i64::MIN) | (ec == i64::MIN)) {
                 c.out_of_range += 1;
@@ -407,11 +478,59 @@ fn kernel_in<const INSIDE: bool, const SMALL: bool>(
             // Stage 3: the vertex nearest the screen (the same tie rule as
             // sierpinski.rs), (9)-(10).
             let m = nearest_corner(ea, eb, ec);
-            let key = depth_key(t2(&view.relative(&t[m])));
+            let key = depth_key_of(&view.relative(&t[m]));
             fb.write_min_lazy(col as u32, row as u32, key, || normal_code::encode_i64(n));
             c.writes += 1;
         }
     }
+}
+
+/// Step 1 of the fast path: lists the vertices of `pass` (at most
+/// [`PASS_TRIANGLES`] triangles) in `vin` and their indices in `idx`;
+/// returns the number listed. In strip order (the decoder's) a triangle
+/// shares two corners with its predecessor (`[c, b, v]` or `[a, c, v]`,
+/// strip.rs of uts-format), recognised by comparing lattice points, and
+/// then adds one vertex; any other triangle adds its three corners. The
+/// rare restart is the branch, so a continuing triangle costs one vertex's
+/// stores and one index store.
+#[inline(always)]
+fn vertex_list(
+    pass: &[LatticeTriangle],
+    vin: &mut VertexIn,
+    idx: &mut [[u16; 4]; PASS_TRIANGLES],
+) -> usize {
+    let n = pass.len().min(PASS_TRIANGLES);
+    if n == 0 {
+        return 0;
+    }
+    let put = |vin: &mut VertexIn, i: usize, q: &LatticePoint| {
+        vin.p[i & (vertex_pass::MAX_VERTICES - 1)] = [q[0], q[1], q[2], 0];
+    };
+    let t = &pass[0];
+    put(vin, 0, &t[0]);
+    put(vin, 1, &t[1]);
+    put(vin, 2, &t[2]);
+    let mut pi = [0u16, 1, 2, 0];
+    idx[0] = pi;
+    let mut nv = 3usize;
+    for k in 1..n {
+        let (prev, t) = (&pass[k - 1], &pass[k]);
+        let (bc, ca) = strip_links(prev, t);
+        if bc | ca {
+            let (ia, ib) = if bc { (pi[2], pi[1]) } else { (pi[0], pi[2]) };
+            pi = [ia, ib, nv as u16, 0];
+            put_corner2(vin, nv, t);
+            nv += 1;
+        } else {
+            put(vin, nv, &t[0]);
+            put(vin, nv + 1, &t[1]);
+            put(vin, nv + 2, &t[2]);
+            pi = [nv as u16, nv as u16 + 1, nv as u16 + 2, 0];
+            nv += 3;
+        }
+        idx[k] = pi;
+    }
+    nv
 }
 
 /// Stage 3's vertex nearest the screen (smallest `e`), with the tie rule of
@@ -503,12 +622,28 @@ mod tests {
     }
 
     proptest! {
+        /// Both forms of the strip test agree, on triangles that share
+        /// corners (equal in some coordinates only, too) with their
+        /// predecessor.
+        #[test]
+        fn strip_links_agree(v in proptest::collection::vec(proptest::array::uniform3(0i32..3), 6), pick in proptest::collection::vec(0usize..6, 6)) {
+            let p = |i: usize| v[pick[i]];
+            let prev = [p(0), p(1), p(2)];
+            let t = [p(3), p(4), p(5)];
+            prop_assert_eq!(strip_links(&prev, &t), strip_links_portable(&prev, &t));
+            let want = (t[0] == prev[2] && t[1] == prev[1], t[0] == prev[0] && t[1] == prev[2]);
+            prop_assert_eq!(strip_links_portable(&prev, &t), want);
+        }
+    }
+
+    proptest! {
         #![proptest_config(ProptestConfig::with_cases(48))]
         /// The fast paths write the same frame buffer and count the same
         /// outcomes as stages 1-4 triangle by triangle, for strips seen
         /// from anywhere (inside, behind, across the near plane, off
         /// screen), with small and large triangles, a scene box that cuts
-        /// some vertices off, both cullings and supersampling.
+        /// some vertices off, both cullings, supersampling and even and odd
+        /// frame sizes.
         #[test]
         fn fast_paths_equal_the_per_triangle_stages(
             seed in any::<u64>(),
@@ -518,10 +653,22 @@ mod tests {
             k in prop_oneof![Just(1u32), Just(2), Just(4)],
             cut in any::<bool>(),
             back in any::<bool>(),
+            odd in (0u32..2, 0u32..2),
+            snap in any::<bool>(),
         ) {
+            // Snapped: an axis-aligned view from a lattice point, where
+            // many pointer quotients are exact integers (the vertex pass's
+            // exact fallback).
+            let (eye, look) = if snap {
+                ([0.0, 0.0, eye[2].abs().max(0.5).round()], [0.0; 3])
+            } else {
+                (eye, look)
+            };
             let lat = Lattice::new(DVec3::ZERO, 1e-3);
             let tris = strips(seed, 3000, [0, 0, 0], step);
-            let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0, 64, 48);
+            // Even and odd sizes: the vertex pass moves `(W - 1) >> 1` out of
+            // the ceiling.
+            let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0, 64 - odd.0, 48 - odd.1);
             let Ok(grid) = cam.ray_grid(k) else { return Ok(()) };
             let mut scene = LatticeBox::around(&tris).unwrap();
             if cut {
@@ -533,6 +680,13 @@ mod tests {
             let want = run(&view, &tris, culling, sub, 0);
             prop_assert_eq!(&run(&view, &tris, culling, sub, 1), &want);
             prop_assert_eq!(&run(&view, &tris, culling, sub, 2), &want);
+            // The portable build of the same paths (the generic code that
+            // CPUs without AVX-512 run).
+            crate::cpu_features::force_portable(true);
+            let portable = (run(&view, &tris, culling, sub, 1), run(&view, &tris, culling, sub, 2));
+            crate::cpu_features::force_portable(false);
+            prop_assert_eq!(&portable.0, &want);
+            prop_assert_eq!(&portable.1, &want);
         }
     }
 }

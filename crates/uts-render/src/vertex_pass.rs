@@ -33,7 +33,15 @@ pub struct VertexOut {
     pub nz: [i32; MAX_VERTICES],
     /// `N_Y`, clamped likewise.
     pub ny: [i32; MAX_VERTICES],
+    /// Both pointers in one word for the triangle pass: `N_Z` in the low
+    /// 32 bits and `N_Y` in the high ones, or [`NEAR_Y`] there when `e' <=
+    /// e_near` (or the vertex is outside the scene box).
+    pub nzy: [u64; MAX_VERTICES],
 }
+
+/// The high half of [`VertexOut::nzy`] for a vertex at or behind the near
+/// plane (no pointer takes it: they are clamped to `±2^30`).
+pub const NEAR_Y: i32 = i32::MIN;
 
 impl Default for VertexOut {
     fn default() -> Self {
@@ -43,26 +51,22 @@ impl Default for VertexOut {
             e: [0; MAX_VERTICES],
             nz: [0; MAX_VERTICES],
             ny: [0; MAX_VERTICES],
+            nzy: [0; MAX_VERTICES],
         }
     }
 }
 
-/// Lattice coordinates of the vertices of a pass.
+/// Lattice coordinates of the vertices of a pass, `[x, y, z, _]` each (16
+/// bytes: one vector store per vertex; the fourth lane is not read).
 pub struct VertexIn {
-    /// x.
-    pub x: [i32; MAX_VERTICES],
-    /// y.
-    pub y: [i32; MAX_VERTICES],
-    /// z.
-    pub z: [i32; MAX_VERTICES],
+    /// The points.
+    pub p: [[i32; 4]; MAX_VERTICES],
 }
 
 impl Default for VertexIn {
     fn default() -> Self {
         VertexIn {
-            x: [0; MAX_VERTICES],
-            y: [0; MAX_VERTICES],
-            z: [0; MAX_VERTICES],
+            p: [[0; 4]; MAX_VERTICES],
         }
     }
 }
@@ -101,6 +105,9 @@ unsafe fn run_avx512<const INSIDE: bool>(
 fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: &mut VertexOut) {
     let c = view;
     let (w1, h1, e_near) = (view.width - 1, view.height - 1, view.e_near);
+    // All-ones when `W - 1` (`H - 1`) is odd, and its half.
+    let (wodd, hodd) = (-(w1 & 1), -(h1 & 1));
+    let (whalf, hhalf) = (w1 >> 1, h1 >> 1);
     let s = &view.scene;
     let (x0, y0, z0) = (s.min[0], s.min[1], s.min[2]);
     let (xs, ys, zs) = (
@@ -109,11 +116,14 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
         s.max[2].wrapping_sub(z0) as u32,
     );
     let mut any_big = false;
-    let (qx, qy, qz) = (&q.x[..n], &q.y[..n], &q.z[..n]);
+    let qp = &q.p[..n];
     let (oz, oy) = (&mut out.z[..n], &mut out.y[..n]);
     let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
+    let onzy = &mut out.nzy[..n];
+    // Two loops, so that each keeps its values in registers and more
+    // iterations overlap: stage 1, then the pointers.
     for i in 0..n {
-        let (px, py, pz) = (qx[i], qy[i], qz[i]);
+        let [px, py, pz, _] = qp[i];
         let d0 = (px as i64).wrapping_sub(c.h_i[0]);
         let d1 = (py as i64).wrapping_sub(c.h_i[1]);
         let d2 = (pz as i64).wrapping_sub(c.h_i[2]);
@@ -123,26 +133,40 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
                 .wrapping_add(a[2].wrapping_mul(d2))
                 .wrapping_add(b)
         };
-        let z = dot(&c.a_z, c.b_z);
-        let y = dot(&c.a_y, c.b_y);
-        let e = dot(&c.a_e, c.b_e);
-        let es = e.max(1);
-        let e2 = es.wrapping_mul(2);
-        let inv = 1.0 / e2 as f64;
-        let az = z.wrapping_mul(2).wrapping_add(w1.wrapping_mul(es));
-        let ay = y.wrapping_mul(2).wrapping_add(h1.wrapping_mul(es));
-        let (nz, bz) = ceil_fast(az, e2, inv);
-        let (ny, by) = ceil_fast(ay, e2, inv);
         let ok = INSIDE
             || (((px.wrapping_sub(x0) as u32) <= xs)
                 & ((py.wrapping_sub(y0) as u32) <= ys)
                 & ((pz.wrapping_sub(z0) as u32) <= zs));
-        any_big |= (bz | by) & ok & (e > e_near);
-        oz[i] = z;
-        oy[i] = y;
+        oz[i] = dot(&c.a_z, c.b_z);
+        oy[i] = dot(&c.a_y, c.b_y);
+        // Inside the scene box `|e'| < 2^56`, so `i64::MIN` marks the rest.
+        let e = dot(&c.a_e, c.b_e);
         oe[i] = if ok { e } else { i64::MIN };
-        onz[i] = nz.clamp(-CLAMP, CLAMP) as i32;
-        ony[i] = ny.clamp(-CLAMP, CLAMP) as i32;
+    }
+    for i in 0..n {
+        let (z, y, e) = (oz[i], oy[i], oe[i]);
+        let es = e.max(1);
+        let e2 = es.wrapping_mul(2);
+        let inv = 1.0 / e2 as f64;
+        // `ceil((2 z' + (W - 1) e') / 2 e') = ceil((2 z' + ((W - 1) & 1) e')
+        // / 2 e') + (W - 1) >> 1`: an integer moves out of the ceiling, so
+        // no multiply by `W - 1` (likewise for `H - 1`).
+        let az = z.wrapping_mul(2).wrapping_add(es & wodd);
+        let ay = y.wrapping_mul(2).wrapping_add(es & hodd);
+        let (nz, bz) = ceil_fast(az, e2, inv);
+        let (ny, by) = ceil_fast(ay, e2, inv);
+        let (nz, ny) = (nz.wrapping_add(whalf), ny.wrapping_add(hhalf));
+        // In front of the near plane (and inside the box: `i64::MIN` is not).
+        let front = e > e_near;
+        any_big |= (bz | by) & front;
+        let (nz, ny) = (
+            nz.clamp(-CLAMP, CLAMP) as i32,
+            ny.clamp(-CLAMP, CLAMP) as i32,
+        );
+        onz[i] = nz;
+        ony[i] = ny;
+        let y = if front { ny } else { NEAR_Y };
+        onzy[i] = (nz as u32 as u64) | ((y as u32 as u64) << 32);
     }
     if any_big {
         // The rare vertices far off-screen: the exact integer division.
@@ -151,10 +175,14 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
             if e == i64::MIN || e <= e_near {
                 continue;
             }
-            let [z, y, _] = view.project(&[qx[i], qy[i], qz[i]]);
+            let [px, py, pz, _] = qp[i];
+            let [z, y, _] = view.project(&[px, py, pz]);
             let e2 = 2 * e;
-            onz[i] = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
-            ony[i] = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            let nz = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            let ny = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
+            onz[i] = nz;
+            ony[i] = ny;
+            onzy[i] = (nz as u32 as u64) | ((ny as u32 as u64) << 32);
         }
     }
 }
