@@ -189,16 +189,30 @@ pub fn pack_mesh<W: Write>(
     let mut enc = Encoder::new(w, header.clone(), opts.zstd_level)?;
     if opts.profile == Profile::Compact2 {
         // Connected breadth-first blocks; the traversal ignores strips, so
-        // each triangle goes in as a one-triangle strip.
+        // each triangle goes in as a one-triangle strip. A triangle with two
+        // corners on one lattice point has no place in the traversal (its
+        // vertices are lattice points): those go, after all blocks, into
+        // strip blocks of their own, so the patch around them still
+        // traverses.
+        let mut degenerate: Vec<LatticeStrip> = Vec::new();
         for block in grow_blocks(&welded, &edges, opts.max_block_triangles as usize) {
             for t in block {
                 let tri = welded.triangles[t as usize];
-                enc.write_strip(&LatticeStrip {
+                let strip = LatticeStrip {
                     base: tri.map(|v| points[v as usize]),
                     steps: Vec::new(),
-                })?;
+                };
+                let [p, q, r] = strip.base;
+                if p == q || q == r || r == p {
+                    degenerate.push(strip);
+                } else {
+                    enc.write_strip(&strip)?;
+                }
             }
             enc.flush_block()?;
+        }
+        for strip in &degenerate {
+            enc.write_strip(strip)?;
         }
     } else {
         let strips = build_strips(&welded, &edges, opts.max_block_triangles as usize);

@@ -15,9 +15,21 @@ use std::collections::VecDeque;
 use uts_mesh::{Edges, Mesh};
 
 /// Partitions the triangles of `mesh` into blocks of at most
-/// `block_triangles`, each grown breadth-first from one seed; returns the
-/// triangle indices of every block, in order. Deterministic.
+/// `block_triangles`: each grown breadth-first from one seed, then blocks
+/// merged into an edge-adjacent block with room ([`merge_blocks`]), so the
+/// pockets that breadth-first growth leaves between blocks do not become
+/// blocks of their own. Returns the triangle indices of every block, in
+/// order. Deterministic.
 pub fn grow_blocks(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Vec<u32>> {
+    let cap = block_triangles.max(1);
+    let slack: usize = 64;
+    let blocks = grow_breadth_first(mesh, edges, cap - cap / slack);
+    merge_blocks(mesh, edges, blocks, cap)
+}
+
+/// Breadth-first growth alone: blocks of at most `block_triangles`, each
+/// one connected patch, the next seed beside the last block.
+fn grow_breadth_first(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Vec<u32>> {
     let n = mesh.triangles.len();
     let cap = block_triangles.max(1);
     let mut taken = vec![false; n];
@@ -72,6 +84,59 @@ pub fn grow_blocks(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Ve
     blocks
 }
 
+/// Merges blocks into edge-adjacent blocks while the union stays within
+/// `cap` triangles: smallest block first, into the neighbour it shares the
+/// most edges with (ties: the smaller neighbour, then the earlier one).
+/// Every merge removes the shared edges from the blocks' borders, so the
+/// total border only shrinks. Block order: by first triangle's old block.
+fn merge_blocks(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize) -> Vec<Vec<u32>> {
+    let n = mesh.triangles.len();
+    let mut owner = vec![0u32; n];
+    for (b, tris) in blocks.iter().enumerate() {
+        for &t in tris {
+            owner[t as usize] = b as u32;
+        }
+    }
+    let mut blocks: Vec<Option<Vec<u32>>> = blocks.into_iter().map(Some).collect();
+    let mut order: Vec<u32> = (0..blocks.len() as u32).collect();
+    let size =
+        |blocks: &[Option<Vec<u32>>], b: u32| blocks[b as usize].as_ref().map_or(0, Vec::len);
+    order.sort_by_key(|&b| (size(&blocks, b), b));
+    let mut shared: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    for &b in &order {
+        let Some(tris) = blocks[b as usize].as_ref() else {
+            continue;
+        };
+        let own = tris.len();
+        shared.clear();
+        for &t in tris {
+            for k in 0..3 {
+                if let Some(nb) = edges.neighbour(t as usize, k) {
+                    let o = owner[nb as usize];
+                    if o != b {
+                        *shared.entry(o).or_insert(0) += 1;
+                    }
+                }
+            }
+        }
+        let best = shared
+            .iter()
+            .filter(|&(&o, _)| size(&blocks, o) + own <= cap)
+            .max_by_key(|&(&o, &c)| (c, std::cmp::Reverse(size(&blocks, o)), std::cmp::Reverse(o)))
+            .map(|(&o, _)| o);
+        if let Some(o) = best {
+            let moved = blocks[b as usize].take().unwrap_or_default();
+            for &t in &moved {
+                owner[t as usize] = o;
+            }
+            if let Some(dst) = blocks[o as usize].as_mut() {
+                dst.extend(moved);
+            }
+        }
+    }
+    blocks.into_iter().flatten().collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -90,6 +155,26 @@ mod tests {
             }
         }
         assert!(seen.iter().all(|&c| c == 1));
+        // No two edge-adjacent blocks would fit in one.
+        let mut owner = vec![0usize; m.triangles.len()];
+        for (i, b) in blocks.iter().enumerate() {
+            for &t in b {
+                owner[t as usize] = i;
+            }
+        }
+        for t in 0..m.triangles.len() {
+            for k in 0..3 {
+                if let Some(nb) = e.neighbour(t, k) {
+                    let (a, b) = (owner[t], owner[nb as usize]);
+                    assert!(
+                        a == b || blocks[a].len() + blocks[b].len() > 300,
+                        "adjacent blocks of {} and {} triangles",
+                        blocks[a].len(),
+                        blocks[b].len()
+                    );
+                }
+            }
+        }
         // Compact: within 3x the fewest possible blocks.
         let fewest = m.triangles.len().div_ceil(300);
         assert!(

@@ -382,6 +382,9 @@ pub(crate) fn encode(
     stats: &mut BlockStats,
 ) -> Option<(Vec<u8>, u64, TraversalCounts, u8)> {
     let r = encode_inner(strips, bbox, widths, stats);
+    if !analysis_enabled() {
+        return r;
+    }
     ANALYSIS.with(|a| {
         let mut a = a.borrow_mut();
         match &r {
@@ -411,6 +414,24 @@ thread_local! {
     static ANALYSIS: std::cell::RefCell<(TraversalCounts, u64, u64)> = Default::default();
 }
 
+/// Whether the encoder gathers analysis counts (residual histograms by
+/// frame case, fallback reasons, per-thread totals): off unless
+/// [`enable_analysis`] was called, so packing pays one relaxed load per
+/// block and per fallback for them.
+static ANALYZE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+#[inline]
+fn analysis_enabled() -> bool {
+    ANALYZE.load(std::sync::atomic::Ordering::Relaxed)
+}
+
+/// Analysis hook: from now on (process-wide) the encoder gathers the
+/// counts that [`take_analysis`] and [`take_fails`] return.
+#[doc(hidden)]
+pub fn enable_analysis() {
+    ANALYZE.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// Analysis hook: the counts of every traversal encoded on this thread
 /// since the last call, the blocks that fell back, and the payload bits.
 #[doc(hidden)]
@@ -420,7 +441,9 @@ pub fn take_analysis() -> (TraversalCounts, u64, u64) {
 
 macro_rules! fail {
     ($n:expr) => {{
-        FAILS.with(|f| f.borrow_mut()[$n] += 1);
+        if analysis_enabled() {
+            FAILS.with(|f| f.borrow_mut()[$n] += 1);
+        }
         return None;
     }};
 }
@@ -576,6 +599,10 @@ fn encode_inner(
                     let gate = Gate::at(&loops, g);
                     let q = pts[x as usize];
                     recs.push(Rec::Vertex { p: q, gate });
+                }
+                if op == Op::C && analysis_enabled() {
+                    let gate = Gate::at(&loops, g);
+                    let q = pts[x as usize];
                     let f = frame(&pts, &dummy, gate, lo, PRED_EQUILATERAL);
                     let d = f.residual(q);
                     let m = d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0);
@@ -1272,6 +1299,32 @@ mod tests {
     }
 
     #[test]
+    fn a_triangle_snapped_to_a_segment_leaves_its_block_traversable() {
+        // A 20 x 20 grid, 10 LSB per cell; one vertex moved 0.125 LSB from
+        // its neighbour, so the two triangles on their edge snap to
+        // segments. The traversal covers the rest of the block; those two
+        // go to a strip block of their own, and the file decodes to the
+        // snapped input.
+        let dl = 0.0008f32;
+        let mut m = procedural::grid(20, 20, 10.0 * dl);
+        let moved = 10 * 21 + 10;
+        m.positions[moved] = m.positions[moved + 1] - glam::Vec3::new(dl / 8.0, 0.0, 0.0);
+        let opts = PackOptions::new(25.0 * dl as f64).with_profile(Profile::Compact2);
+        enable_analysis();
+        let _ = take_analysis();
+        let (bytes, h, s) = pack_mesh(&m, &opts, Vec::new()).unwrap();
+        let (c, fell_back, _) = take_analysis();
+        assert_eq!((s.totals.blocks, fell_back), (2, 1));
+        assert!(c.components >= 1);
+        let tris = crate::BlockReader::open(std::io::Cursor::new(&bytes))
+            .unwrap()
+            .read_all_triangles()
+            .unwrap();
+        let e = crate::pack::measure_decoded_error(&m, &h.lattice, &tris).unwrap();
+        assert!(e.max_error_lsb <= 0.5 + 1e-3, "{e:?}");
+    }
+
+    #[test]
     fn traversal_is_smaller_than_strips_and_every_block_traverses() {
         for m in [procedural::grid(60, 60, 0.01), procedural::icosphere(5)] {
             let size = |p: Profile| {
@@ -1281,6 +1334,7 @@ mod tests {
                 pack_mesh(&m, &opts, Vec::new()).unwrap().0.len()
             };
             let strips = size(Profile::Compact);
+            enable_analysis();
             let _ = take_analysis();
             let traversal = size(Profile::Compact2);
             let (c, fell_back, _) = take_analysis();

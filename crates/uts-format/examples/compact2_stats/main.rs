@@ -15,6 +15,7 @@ fn main() {
         .with_profile(Profile::Compact2)
         .with_m(m)
         .with_block_triangles(bt);
+    uts_format::profile_compact2::enable_analysis();
     let t = std::time::Instant::now();
     let (bytes, h, s) = pack_mesh(&mesh, &opts, Vec::new()).unwrap();
     let enc = t.elapsed().as_secs_f64();
