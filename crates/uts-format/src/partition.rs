@@ -14,17 +14,98 @@ use std::collections::VecDeque;
 
 use uts_mesh::{Edges, Mesh};
 
+/// Breadth-first growth stops `1 / GROWTH_SLACK` short of the cap, so that
+/// the pockets it leaves can be merged into full neighbours (bunny at
+/// 16 384 triangles per block: 64 gave 9.62 bits per triangle, 32 9.63,
+/// 16 9.67, 8 9.65, 4 9.73; docs/format.md).
+const GROWTH_SLACK: usize = 64;
+
 /// Partitions the triangles of `mesh` into blocks of at most
-/// `block_triangles`: each grown breadth-first from one seed, then blocks
-/// merged into an edge-adjacent block with room ([`merge_blocks`]), so the
-/// pockets that breadth-first growth leaves between blocks do not become
-/// blocks of their own. Returns the triangle indices of every block, in
-/// order. Deterministic.
+/// `block_triangles`: each grown breadth-first from one seed to 63/64 of
+/// the cap, then blocks merged into an edge-adjacent block with room
+/// ([`merge_blocks`]), so the pockets that breadth-first growth leaves
+/// between blocks do not become blocks of their own, then the ears of the
+/// borders moved across ([`smooth_borders`]). Returns the triangle indices
+/// of every block, in order. Deterministic.
 pub fn grow_blocks(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Vec<u32>> {
     let cap = block_triangles.max(1);
-    let slack: usize = 64;
-    let blocks = grow_breadth_first(mesh, edges, cap - cap / slack);
-    merge_blocks(mesh, edges, blocks, cap)
+    let blocks = grow_breadth_first(mesh, edges, cap - cap / GROWTH_SLACK);
+    let blocks = merge_blocks(mesh, edges, blocks, cap);
+    smooth_borders(mesh, edges, blocks, cap)
+}
+
+/// Moves every triangle with two or three edges on the border to one
+/// other block (an ear of its block) into that block while it has room,
+/// until none is left: each move shortens the blocks' borders by one or
+/// three edges, and the border vertices (which the traversal predicts
+/// from their border neighbours) turn less. Removing an ear keeps its
+/// block connected (it hangs on by one edge at most).
+fn smooth_borders(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize) -> Vec<Vec<u32>> {
+    let n = mesh.triangles.len();
+    let mut owner = vec![0u32; n];
+    let mut size: Vec<usize> = blocks.iter().map(Vec::len).collect();
+    for (b, tris) in blocks.iter().enumerate() {
+        for &t in tris {
+            owner[t as usize] = b as u32;
+        }
+    }
+    let mut moved_in: Vec<Vec<u32>> = vec![Vec::new(); blocks.len()];
+    // Every move shortens the border by at least one edge: this ends.
+    loop {
+        let mut changed = false;
+        for t in 0..n {
+            let own = owner[t];
+            if size[own as usize] <= 1 {
+                continue;
+            }
+            let nb: Vec<u32> = (0..3)
+                .filter_map(|k| edges.neighbour(t, k))
+                .map(|x| owner[x as usize])
+                .filter(|&o| o != own)
+                .collect();
+            if nb.len() < 2 {
+                continue;
+            }
+            let dst = if nb.iter().all(|&o| o == nb[0]) {
+                nb[0]
+            } else {
+                continue;
+            };
+            let inside = (0..3)
+                .filter_map(|k| edges.neighbour(t, k))
+                .filter(|&x| owner[x as usize] == own)
+                .count();
+            if inside > 1 || size[dst as usize] >= cap {
+                continue;
+            }
+            owner[t] = dst;
+            size[own as usize] -= 1;
+            size[dst as usize] += 1;
+            moved_in[dst as usize].push(t as u32);
+            changed = true;
+        }
+        if !changed {
+            break;
+        }
+    }
+    // Each triangle once, in its final block: the block's own triangles
+    // in their order, then those moved in (a triangle may have moved more
+    // than once).
+    let mut placed = vec![false; n];
+    let mut out = Vec::with_capacity(blocks.len());
+    for (b, tris) in blocks.into_iter().enumerate() {
+        let mut v = Vec::with_capacity(size[b]);
+        for t in tris.into_iter().chain(moved_in[b].iter().copied()) {
+            if owner[t as usize] == b as u32 && !placed[t as usize] {
+                placed[t as usize] = true;
+                v.push(t);
+            }
+        }
+        if !v.is_empty() {
+            out.push(v);
+        }
+    }
+    out
 }
 
 /// Breadth-first growth alone: blocks of at most `block_triangles`, each
@@ -173,6 +254,19 @@ mod tests {
                         blocks[b].len()
                     );
                 }
+            }
+        }
+        // No ear left: a triangle with two or three edges on the border
+        // to one block with room, hanging on its own block by one edge at
+        // most.
+        for t in 0..m.triangles.len() {
+            let nbs: Vec<usize> = (0..3)
+                .filter_map(|k| e.neighbour(t, k))
+                .map(|x| owner[x as usize])
+                .collect();
+            let out: Vec<usize> = nbs.iter().copied().filter(|&o| o != owner[t]).collect();
+            if out.len() >= 2 && out.iter().all(|&o| o == out[0]) && nbs.len() - out.len() <= 1 {
+                assert!(blocks[out[0]].len() >= 300 || blocks[owner[t]].len() == 1);
             }
         }
         // Compact: within 3x the fewest possible blocks.
