@@ -50,41 +50,61 @@ fn smooth_borders(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize)
         }
     }
     let mut moved_in: Vec<Vec<u32>> = vec![Vec::new(); blocks.len()];
-    // Every move shortens the border by at least one edge: this ends.
-    loop {
-        let mut changed = false;
-        for t in 0..n {
-            let own = owner[t];
-            if size[own as usize] <= 1 {
-                continue;
-            }
-            let nb: Vec<u32> = (0..3)
-                .filter_map(|k| edges.neighbour(t, k))
-                .map(|x| owner[x as usize])
-                .filter(|&o| o != own)
-                .collect();
-            if nb.len() < 2 {
-                continue;
-            }
-            let dst = if nb.iter().all(|&o| o == nb[0]) {
-                nb[0]
-            } else {
+    // The block a triangle would move to, if it is an ear.
+    let ear = |owner: &[u32], size: &[usize], t: usize| -> Option<u32> {
+        let own = owner[t];
+        if size[own as usize] <= 1 {
+            return None;
+        }
+        let (mut dst, mut out, mut inside) = (u32::MAX, 0, 0);
+        for k in 0..3 {
+            let Some(x) = edges.neighbour(t, k) else {
                 continue;
             };
-            let inside = (0..3)
-                .filter_map(|k| edges.neighbour(t, k))
-                .filter(|&x| owner[x as usize] == own)
-                .count();
-            if inside > 1 || size[dst as usize] >= cap {
-                continue;
+            let o = owner[x as usize];
+            if o == own {
+                inside += 1;
+            } else if dst == u32::MAX || dst == o {
+                dst = o;
+                out += 1;
+            } else {
+                return None;
             }
+        }
+        (out >= 2 && inside <= 1 && size[dst as usize] < cap).then_some(dst)
+    };
+    // A worklist: every triangle, then the neighbours of each moved one;
+    // again from the start while a round moved any (a move out of a full
+    // block makes room for ears elsewhere). Every move shortens the
+    // border by at least one edge: this ends.
+    let mut queue: VecDeque<u32> = VecDeque::new();
+    let mut queued = vec![false; n];
+    loop {
+        let mut moved = false;
+        queue.extend(0..n as u32);
+        queued.fill(true);
+        while let Some(t) = queue.pop_front() {
+            let t = t as usize;
+            queued[t] = false;
+            let Some(dst) = ear(&owner, &size, t) else {
+                continue;
+            };
+            let own = owner[t];
             owner[t] = dst;
             size[own as usize] -= 1;
             size[dst as usize] += 1;
             moved_in[dst as usize].push(t as u32);
-            changed = true;
+            moved = true;
+            for k in 0..3 {
+                if let Some(x) = edges.neighbour(t, k) {
+                    if !queued[x as usize] {
+                        queued[x as usize] = true;
+                        queue.push_back(x);
+                    }
+                }
+            }
         }
-        if !changed {
+        if !moved {
             break;
         }
     }
