@@ -29,9 +29,31 @@ const GROWTH_SLACK: usize = 64;
 /// of every block, in order. Deterministic.
 pub fn grow_blocks(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Vec<u32>> {
     let cap = block_triangles.max(1);
-    let blocks = grow_breadth_first(mesh, edges, cap - cap / GROWTH_SLACK);
-    let blocks = merge_blocks(mesh, edges, blocks, cap);
-    smooth_borders(mesh, edges, blocks, cap)
+    let adj = Adjacency::new(mesh, edges);
+    let blocks = grow_breadth_first(&adj, cap - cap / GROWTH_SLACK);
+    let blocks = merge_blocks(&adj, blocks, cap);
+    smooth_borders(&adj, blocks, cap)
+}
+
+/// The triangle across each side of each triangle (`u32::MAX`: none, or
+/// not exactly one), in one flat table: the three passes below read it
+/// millions of times.
+struct Adjacency(Vec<[u32; 3]>);
+
+impl Adjacency {
+    fn new(mesh: &Mesh, edges: &Edges) -> Adjacency {
+        Adjacency(
+            (0..mesh.triangles.len())
+                .map(|t| [0, 1, 2].map(|k| edges.neighbour(t, k).unwrap_or(u32::MAX)))
+                .collect(),
+        )
+    }
+
+    #[inline]
+    fn get(&self, t: usize, k: usize) -> Option<u32> {
+        let x = self.0[t][k];
+        (x != u32::MAX).then_some(x)
+    }
 }
 
 /// Moves every triangle with two or three edges on the border to one
@@ -40,8 +62,8 @@ pub fn grow_blocks(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Ve
 /// three edges, and the border vertices (which the traversal predicts
 /// from their border neighbours) turn less. Removing an ear keeps its
 /// block connected (it hangs on by one edge at most).
-fn smooth_borders(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize) -> Vec<Vec<u32>> {
-    let n = mesh.triangles.len();
+fn smooth_borders(adj: &Adjacency, blocks: Vec<Vec<u32>>, cap: usize) -> Vec<Vec<u32>> {
+    let n = adj.0.len();
     let mut owner = vec![0u32; n];
     let mut size: Vec<usize> = blocks.iter().map(Vec::len).collect();
     for (b, tris) in blocks.iter().enumerate() {
@@ -58,7 +80,7 @@ fn smooth_borders(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize)
         }
         let (mut dst, mut out, mut inside) = (u32::MAX, 0, 0);
         for k in 0..3 {
-            let Some(x) = edges.neighbour(t, k) else {
+            let Some(x) = adj.get(t, k) else {
                 continue;
             };
             let o = owner[x as usize];
@@ -96,7 +118,7 @@ fn smooth_borders(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize)
             moved_in[dst as usize].push(t as u32);
             moved = true;
             for k in 0..3 {
-                if let Some(x) = edges.neighbour(t, k) {
+                if let Some(x) = adj.get(t, k) {
                     if !queued[x as usize] {
                         queued[x as usize] = true;
                         queue.push_back(x);
@@ -130,8 +152,8 @@ fn smooth_borders(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize)
 
 /// Breadth-first growth alone: blocks of at most `block_triangles`, each
 /// one connected patch, the next seed beside the last block.
-fn grow_breadth_first(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Vec<u32>> {
-    let n = mesh.triangles.len();
+fn grow_breadth_first(adj: &Adjacency, block_triangles: usize) -> Vec<Vec<u32>> {
+    let n = adj.0.len();
     let cap = block_triangles.max(1);
     let mut taken = vec![false; n];
     let mut blocks = Vec::new();
@@ -158,7 +180,7 @@ fn grow_breadth_first(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec
         while let Some(t) = queue.pop_front() {
             block.push(t);
             for k in 0..3 {
-                if let Some(nb) = edges.neighbour(t as usize, k) {
+                if let Some(nb) = adj.get(t as usize, k) {
                     if !taken[nb as usize] && block.len() + queue.len() < cap {
                         taken[nb as usize] = true;
                         queue.push_back(nb);
@@ -169,7 +191,7 @@ fn grow_breadth_first(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec
         // Seed the next block beside this one.
         for &t in block.iter().rev() {
             for k in 0..3 {
-                if let Some(nb) = edges.neighbour(t as usize, k) {
+                if let Some(nb) = adj.get(t as usize, k) {
                     if !taken[nb as usize] {
                         next_seed = Some(nb);
                         break;
@@ -190,8 +212,8 @@ fn grow_breadth_first(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec
 /// most edges with (ties: the smaller neighbour, then the earlier one).
 /// Every merge removes the shared edges from the blocks' borders, so the
 /// total border only shrinks. Block order: by first triangle's old block.
-fn merge_blocks(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize) -> Vec<Vec<u32>> {
-    let n = mesh.triangles.len();
+fn merge_blocks(adj: &Adjacency, blocks: Vec<Vec<u32>>, cap: usize) -> Vec<Vec<u32>> {
+    let n = adj.0.len();
     let mut owner = vec![0u32; n];
     for (b, tris) in blocks.iter().enumerate() {
         for &t in tris {
@@ -203,28 +225,42 @@ fn merge_blocks(mesh: &Mesh, edges: &Edges, blocks: Vec<Vec<u32>>, cap: usize) -
     let size =
         |blocks: &[Option<Vec<u32>>], b: u32| blocks[b as usize].as_ref().map_or(0, Vec::len);
     order.sort_by_key(|&b| (size(&blocks, b), b));
-    let mut shared: std::collections::HashMap<u32, usize> = std::collections::HashMap::new();
+    // Edges shared with each neighbouring block, and which blocks those are.
+    let mut shared = vec![0usize; blocks.len()];
+    let mut touched: Vec<u32> = Vec::new();
     for &b in &order {
         let Some(tris) = blocks[b as usize].as_ref() else {
             continue;
         };
         let own = tris.len();
-        shared.clear();
+        for &o in &touched {
+            shared[o as usize] = 0;
+        }
+        touched.clear();
         for &t in tris {
             for k in 0..3 {
-                if let Some(nb) = edges.neighbour(t as usize, k) {
+                if let Some(nb) = adj.get(t as usize, k) {
                     let o = owner[nb as usize];
                     if o != b {
-                        *shared.entry(o).or_insert(0) += 1;
+                        if shared[o as usize] == 0 {
+                            touched.push(o);
+                        }
+                        shared[o as usize] += 1;
                     }
                 }
             }
         }
-        let best = shared
+        let best = touched
             .iter()
-            .filter(|&(&o, _)| size(&blocks, o) + own <= cap)
-            .max_by_key(|&(&o, &c)| (c, std::cmp::Reverse(size(&blocks, o)), std::cmp::Reverse(o)))
-            .map(|(&o, _)| o);
+            .copied()
+            .filter(|&o| size(&blocks, o) + own <= cap)
+            .max_by_key(|&o| {
+                (
+                    shared[o as usize],
+                    std::cmp::Reverse(size(&blocks, o)),
+                    std::cmp::Reverse(o),
+                )
+            });
         if let Some(o) = best {
             let moved = blocks[b as usize].take().unwrap_or_default();
             for &t in &moved {
