@@ -35,9 +35,8 @@
 //! position check.
 
 use crate::bits::PAD_BYTES;
-use crate::block::{BlockContext, BlockStats};
+use crate::block::BlockContext;
 use crate::lattice::{LatticePoint, LatticeTriangle};
-use crate::profile_compact::NEAR_DELTAS;
 #[cfg(doc)]
 use crate::strip::{next_triangle, opposite};
 
@@ -163,11 +162,16 @@ impl BoxAcc {
     }
 }
 
-/// The exact box `[min, max]` of every vertex of `tris` (empty: `[MAX, MIN]`),
-/// in a form the compiler vectorises: the coordinates as one flat `i32`
-/// slice, four vertices (twelve coordinates, three per axis phase) per step.
+/// The exact box `[min, max]` of every vertex of `tris` (empty: `[MAX, MIN]`).
 pub(crate) fn exact_box(tris: &[LatticeTriangle]) -> [[i32; 3]; 2] {
-    let flat: &[i32] = tris.as_flattened().as_flattened();
+    exact_box_points(tris.as_flattened())
+}
+
+/// The exact box `[min, max]` of `points` (empty: `[MAX, MIN]`), in a form
+/// the compiler vectorises: the coordinates as one flat `i32` slice, four
+/// points (twelve coordinates, three per axis phase) per step.
+pub(crate) fn exact_box_points(points: &[LatticePoint]) -> [[i32; 3]; 2] {
+    let flat: &[i32] = points.as_flattened();
     let mut lo = [i32::MAX; 12];
     let mut hi = [i32::MIN; 12];
     let mut chunks = flat.chunks_exact(12);
@@ -189,16 +193,9 @@ pub(crate) fn exact_box(tris: &[LatticeTriangle]) -> [[i32; 3]; 2] {
     bb
 }
 
-/// Checks the end of the payload: fewer than 8 bits left, all zero, then the
-/// exact box of the decoded triangles (`bases`: the box of corners 0 and 1
-/// of every strip's base triangle; every other vertex is corner 2 of some
-/// triangle); returns the payload bits used.
-pub(crate) fn finish(
-    r: &WordBits,
-    out: &[LatticeTriangle],
-    mut bases: BoxAcc,
-    ctx: &BlockContext,
-) -> Result<u64, Fallback> {
+/// Checks the end of the payload: fewer than 8 bits left, all zero;
+/// returns the payload bits used.
+pub(crate) fn finish_end(r: &WordBits) -> Result<u64, Fallback> {
     let len_bits = r.len_bytes as u64 * 8;
     if r.pos > len_bits {
         return Err(Fallback);
@@ -207,13 +204,26 @@ pub(crate) fn finish(
     if rest >= 8 || r.peek() & mask(rest as u32) != 0 {
         return Err(Fallback);
     }
+    Ok(r.pos)
+}
+
+/// [`finish_end`], then the exact box of the decoded triangles (`bases`:
+/// the box of corners 0 and 1 of every strip's base triangle; every other
+/// vertex is corner 2 of some triangle); returns the payload bits used.
+pub(crate) fn finish(
+    r: &WordBits,
+    out: &[LatticeTriangle],
+    mut bases: BoxAcc,
+    ctx: &BlockContext,
+) -> Result<u64, Fallback> {
+    let bits = finish_end(r)?;
     for t in out {
         bases.add(t[2]);
     }
     if bases.get() != ctx.bbox {
         return Err(Fallback);
     }
-    Ok(r.pos)
+    Ok(bits)
 }
 
 /// Reads `len - 1` of a strip header and checks it against what is left.
@@ -258,130 +268,7 @@ pub(crate) use dispatch_width;
 
 pub(crate) use crate::fast_decode_paper::paper;
 
-/// Fast decoder of a compact payload (format-spec §7); `out` is cleared,
-/// `list` is scratch for the block's vertex list.
-pub(crate) fn compact(
-    ctx: &BlockContext,
-    buf: &[u8],
-    len_bytes: usize,
-    out: &mut Vec<LatticeTriangle>,
-    list: &mut Vec<LatticePoint>,
-    stats: &mut BlockStats,
-) -> Result<u64, Fallback> {
-    let w = ctx.widths;
-    if !(2..=31).contains(&w.resid) || w.base > 31 || w.index > 32 {
-        return Err(Fallback);
-    }
-    let r = WordBits::new(buf, len_bytes)?;
-    dispatch_width!(w.resid, compact_w, ctx, r, out, list, stats)
-}
-
-/// [`compact`] with the residual width `WR` known at compile time (0: the
-/// block's `w_resid`).
-#[inline(never)]
-fn compact_w<const WR: u32>(
-    ctx: &BlockContext,
-    mut r: WordBits,
-    out: &mut Vec<LatticeTriangle>,
-    list: &mut Vec<LatticePoint>,
-    stats: &mut BlockStats,
-) -> Result<u64, Fallback> {
-    let total = ctx.triangle_count as usize;
-    out.clear();
-    out.resize(total, [[0; 3]; 3]);
-    list.clear();
-    list.reserve(total + 2);
-    let w = ctx.widths;
-    let wr = if WR == 0 { w.resid } else { WR };
-    let (wb, wi) = (w.base, w.index);
-    let sentinel = -(1i64 << (wr - 1));
-    let lo = ctx.bbox[0].map(|c| c as i64);
-    let pred_rec = 2 + 3 * wr;
-    let mut last: i64 = 0;
-    // The vertex after a reuse flag of 1 (near or explicit index).
-    let reuse = |r: &mut WordBits, last: &mut i64, list: &[LatticePoint]| {
-        let w = r.peek();
-        let idx = if w & 1 == 1 {
-            r.skip(3);
-            *last + NEAR_DELTAS[((w >> 1) & 3) as usize]
-        } else {
-            r.skip(1 + wi);
-            ((w >> 1) & mask(wi)) as i64
-        };
-        *last = idx;
-        usize::try_from(idx)
-            .ok()
-            .and_then(|i| list.get(i).copied())
-            .ok_or(Fallback)
-    };
-    let absolute = |r: &mut WordBits, list: &mut Vec<LatticePoint>| {
-        let p = point([
-            lo[0] + r.get(wb) as i64,
-            lo[1] + r.get(wb) as i64,
-            lo[2] + r.get(wb) as i64,
-        ]);
-        list.push(p);
-        p
-    };
-    let mut bases = BoxAcc::new();
-    let (mut done, mut escapes) = (0usize, 0u32);
-    while done < total {
-        let len = strip_len(&mut r, ctx, total - done)?;
-        stats.strips += 1;
-        let mut base = [[0i32; 3]; 3];
-        for v in &mut base {
-            *v = if r.get(1) == 1 {
-                reuse(&mut r, &mut last, list)?
-            } else {
-                absolute(&mut r, list)
-            };
-        }
-        bases.add(base[0]);
-        bases.add(base[1]);
-        let dst = &mut out[done..done + len];
-        done += len;
-        dst[0] = base;
-        let mut cur = base;
-        for slot in dst[1..].iter_mut() {
-            let word = r.peek();
-            let (next0, next1, o) = shared_edge(&cur, word);
-            let v = if (word >> 1) & 1 == 1 {
-                r.skip(2);
-                reuse(&mut r, &mut last, list)?
-            } else {
-                let d = if pred_rec <= PEEK_BITS {
-                    r.skip(pred_rec);
-                    [
-                        sext(word >> 2, wr),
-                        sext(word >> (2 + wr), wr),
-                        sext(word >> (2 + 2 * wr), wr),
-                    ]
-                } else {
-                    r.skip(2);
-                    [0; 3].map(|_: i64| sext(r.get(wr), wr))
-                };
-                if d[0] == sentinel {
-                    if d[1] != 0 || d[2] != 0 {
-                        return Err(Fallback);
-                    }
-                    escapes += 1;
-                    absolute(&mut r, list)
-                } else {
-                    let q = point(
-                        [0, 1, 2].map(|k| next0[k] as i64 + next1[k] as i64 - o[k] as i64 + d[k]),
-                    );
-                    list.push(q);
-                    q
-                }
-            };
-            cur = [next0, next1, v];
-            *slot = cur;
-        }
-    }
-    stats.new_vertices += list.len() as u32;
-    stats.escapes += escapes;
-    finish(&r, out, bases, ctx)
-}
+pub(crate) use crate::fast_decode_compact::compact;
 
 #[cfg(test)]
 mod tests {

@@ -28,6 +28,7 @@ pub mod decoder;
 pub mod encoder;
 pub mod error;
 mod fast_decode;
+mod fast_decode_compact;
 mod fast_decode_paper;
 #[cfg(target_arch = "x86_64")]
 mod fast_decode_paper_avx2;
