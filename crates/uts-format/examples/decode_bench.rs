@@ -16,23 +16,42 @@
 //! (`uts_format::decoder::paper_kernel_name`; `UTS_DECODE_KERNEL=portable`
 //! forces the portable one). Pin it to one core (`taskset -c 0`) for
 //! comparable numbers.
+//!
+//! Beside the wall-clock best (`s`), each API reports `cpu_s`: the best
+//! time the thread actually ran (`/proc/thread-self/schedstat`, Linux;
+//! `null` elsewhere), which excludes the time other jobs on the same core
+//! took from it, so that a loaded machine still gives comparable figures.
 
 use std::io::Cursor;
 use std::time::Instant;
 
 use uts_format::{BlockReader, DecodedBlock};
 
-/// Best time of `reps` runs of `f`, and its last result.
-fn best<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, T) {
+/// Nanoseconds this thread has run on a CPU (`/proc/thread-self/schedstat`,
+/// first field), or `None` where that file does not exist.
+fn thread_run_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
+
+/// Best wall time and best on-CPU time (`None` without schedstat) of `reps`
+/// runs of `f`, and its last result.
+fn best<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, Option<f64>, T) {
     let mut best_s = f64::INFINITY;
+    let mut best_cpu_s: Option<f64> = None;
     let mut last = None;
     for _ in 0..reps {
+        let c0 = thread_run_ns();
         let t = Instant::now();
         let v = f();
         best_s = best_s.min(t.elapsed().as_secs_f64());
+        if let (Some(a), Some(b)) = (c0, thread_run_ns()) {
+            let s = b.saturating_sub(a) as f64 * 1e-9;
+            best_cpu_s = Some(best_cpu_s.map_or(s, |x| x.min(s)));
+        }
         last = Some(v);
     }
-    (best_s, last.expect("reps >= 1"))
+    (best_s, best_cpu_s, last.expect("reps >= 1"))
 }
 
 fn main() {
@@ -44,7 +63,7 @@ fn main() {
     let reps: usize = a[1].parse().expect("REPS");
     for path in &a[2..] {
         let bytes = std::fs::read(path).expect("readable file");
-        let (iter_s, n_iter) = best(reps, || {
+        let (iter_s, iter_cpu_s, n_iter) = best(reps, || {
             let mut n = 0usize;
             for b in BlockReader::open(Cursor::new(&bytes)).expect("opens") {
                 n += b.expect("decodes").triangles.len();
@@ -52,7 +71,7 @@ fn main() {
             n
         });
         let mut block = DecodedBlock::empty();
-        let (into_s, n_into) = best(reps, || {
+        let (into_s, into_cpu_s, n_into) = best(reps, || {
             let mut n = 0usize;
             let mut r = BlockReader::open(Cursor::new(&bytes)).expect("opens");
             while r.next_into(&mut block).expect("decodes") {
@@ -62,9 +81,13 @@ fn main() {
         });
         assert_eq!(n_iter, n_into);
         let t = n_into as f64;
-        let api = |s: f64| {
+        let api = |s: f64, cpu_s: Option<f64>| {
+            let cpu = match cpu_s {
+                Some(c) => format!("{c:.5}, \"cpu_tri_per_s\": {:.4e}", t / c),
+                None => "null".into(),
+            };
             format!(
-                "{{\"s\": {s:.5}, \"tri_per_s\": {:.4e}, \"bytes_per_s\": {:.4e}}}",
+                "{{\"s\": {s:.5}, \"tri_per_s\": {:.4e}, \"bytes_per_s\": {:.4e}, \"cpu_s\": {cpu}}}",
                 t / s,
                 36.0 * t / s
             )
@@ -73,8 +96,8 @@ fn main() {
             "{{\"file\": \"{path}\", \"paper_kernel\": \"{}\", \"triangles\": {n_into}, \"bytes\": {}, \"iter\": {}, \"next_into\": {}}}",
             uts_format::decoder::paper_kernel_name(),
             bytes.len(),
-            api(iter_s),
-            api(into_s)
+            api(iter_s, iter_cpu_s),
+            api(into_s, into_cpu_s)
         );
     }
 }

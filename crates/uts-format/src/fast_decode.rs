@@ -80,7 +80,7 @@ impl<'a> WordBits<'a> {
     /// The next 64 bits from the current position (at least 57 valid).
     #[inline(always)]
     pub(crate) fn peek(&self) -> u64 {
-        let byte = ((self.pos >> 3) as usize).min(self.len_bytes);
+        let byte = (self.pos >> 3) as usize;
         let w = match self.buf.get(byte..byte + 8) {
             Some(s) => u64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]),
             None => 0,

@@ -40,16 +40,35 @@ use crate::fast_decode::{
     dispatch_width, exact_box_points, finish_end, mask, point, sext, shared_edge, strip_len,
     Fallback, WordBits, PEEK_BITS,
 };
+pub(crate) use crate::fast_decode_paper::{kernel, Kernel};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::profile_compact::NEAR_DELTAS;
 
 /// Widest residual [`compact_narrow`] decodes: `2 + 3 w <= PEEK_BITS`.
 const NARROW_MAX_RESID: u32 = (PEEK_BITS - 2) / 3;
 
-/// Fast decoder of a compact payload (format-spec §7); `out` is resized to
-/// the block's triangle count, `list` is scratch for the block's vertex
-/// list.
+/// Fast decoder of a compact payload (format-spec §7) with the process's
+/// kernel ([`crate::fast_decode_paper::kernel`]); `out` is resized to the
+/// block's triangle count, `list` is scratch for the block's vertex list.
 pub(crate) fn compact(
+    ctx: &BlockContext,
+    buf: &[u8],
+    len_bytes: usize,
+    out: &mut Vec<LatticeTriangle>,
+    list: &mut Vec<LatticePoint>,
+    stats: &mut BlockStats,
+) -> Result<u64, Fallback> {
+    compact_with(kernel(), ctx, buf, len_bytes, out, list, stats)
+}
+
+/// [`compact`] with a chosen kernel. `Kernel::Avx2` runs the portable
+/// loops for blocks it does not handle (`w_resid` above
+/// `fast_decode_compact_avx2::MAX_RESID_BITS`, or predictions that might
+/// not fit `i32`); it must only be passed where the CPU has AVX2 and BMI2
+/// (what [`kernel`] returns, or a test that checked
+/// `fast_decode_paper_avx2::available`).
+pub(crate) fn compact_with(
+    kernel: Kernel,
     ctx: &BlockContext,
     buf: &[u8],
     len_bytes: usize,
@@ -62,10 +81,19 @@ pub(crate) fn compact(
         return Err(Fallback);
     }
     let r = WordBits::new(buf, len_bytes)?;
-    if w.resid <= NARROW_MAX_RESID {
-        dispatch_width!(w.resid, compact_narrow, ctx, r, out, list, stats)
-    } else {
-        compact_wide(ctx, r, out, list, stats)
+    let fits = prediction_fits_i32(ctx.bbox, w.resid);
+    match kernel {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 if fits && w.resid <= crate::fast_decode_compact_avx2::MAX_RESID_BITS => {
+            assert!(crate::fast_decode_paper_avx2::available());
+            // SAFETY: the CPU has AVX2 and BMI2 (asserted just above; the
+            // detection result is cached by std, so this costs a load).
+            unsafe { crate::fast_decode_compact_avx2::compact(ctx, r, out, list, stats) }
+        }
+        _ if fits && w.resid <= NARROW_MAX_RESID => {
+            dispatch_width!(w.resid, compact_narrow, ctx, r, out, list, stats)
+        }
+        _ => compact_wide(ctx, r, out, list, stats),
     }
 }
 
@@ -95,7 +123,7 @@ fn select(c: bool, x: LatticePoint, y: LatticePoint) -> LatticePoint {
 /// inside `bbox` and every residual `d` of `wr` bits: then, while all
 /// earlier vertices are inside the box, a predicted vertex is exact, so the
 /// first vertex outside the box is computed exactly and rejects the block.
-fn prediction_fits_i32(bbox: [[i32; 3]; 2], wr: u32) -> bool {
+pub(crate) fn prediction_fits_i32(bbox: [[i32; 3]; 2], wr: u32) -> bool {
     let r = 1i64 << (wr - 1);
     (0..3).all(|k| {
         let (lo, hi) = (bbox[0][k] as i64, bbox[1][k] as i64);
@@ -103,7 +131,8 @@ fn prediction_fits_i32(bbox: [[i32; 3]; 2], wr: u32) -> bool {
     })
 }
 
-/// [`compact`] for `w_resid <= NARROW_MAX_RESID`, with the residual width
+/// [`compact`] for `w_resid <= NARROW_MAX_RESID` where
+/// [`prediction_fits_i32`], with the residual width
 /// `WR` known at compile time (0: the block's `w_resid`).
 #[inline(never)]
 fn compact_narrow<const WR: u32>(
@@ -116,9 +145,6 @@ fn compact_narrow<const WR: u32>(
     let total = ctx.triangle_count as usize;
     let w = ctx.widths;
     let wr = if WR == 0 { w.resid } else { WR };
-    if !prediction_fits_i32(ctx.bbox, wr) {
-        return compact_wide(ctx, r, out, list, stats);
-    }
     out.resize(total, [[0; 3]; 3]);
     // A strip of `L` triangles adds at most `L + 2` vertices, so a block at
     // most `3 total`.
@@ -316,4 +342,179 @@ fn compact_wide(
         return Err(Fallback);
     }
     Ok(bits)
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::{compact_wide, compact_with, Kernel};
+    use crate::bits::padded;
+    use crate::block::{
+        decode_both, encode_block, flip_record_bits, BlockContext, BlockStats, RecordHeader,
+        BLOCK_HEADER_BYTES,
+    };
+    use crate::fast_decode::WordBits;
+    use crate::header::{Header, Profile, Transport};
+    use crate::lattice::Lattice;
+    use crate::strip::{next_triangle, LatticeStrip, StripEdge, StripStep};
+
+    fn header(n_vertex: u32) -> Header {
+        Header {
+            profile: Profile::Compact,
+            transport: Transport::Raw,
+            lattice: Lattice {
+                origin_m: [0.0; 3],
+                dl_m: 1e-3,
+            },
+            n_vertex,
+            paper_offset_bits: 0,
+            max_block_triangles: 4096,
+            lmax_m: 0.025,
+            m: 25.0,
+            l_ts_m: 1.0,
+            view: None,
+        }
+    }
+
+    /// Per strip: a seed of the base triangle and (control, offset) steps.
+    type Spec = Vec<(u32, Vec<(bool, [i32; 3])>)>;
+
+    /// Strips of random walks on the region `origin + (0 .. span)^3`
+    /// (wrapped, so that vertices repeat and are reused).
+    fn strips(spec: &Spec, origin: i64, span: i64) -> Vec<LatticeStrip> {
+        let wrap = |v: i64| (origin + (v - origin).rem_euclid(span)) as i32;
+        spec.iter()
+            .map(|(seed, steps)| {
+                let s = *seed as i64;
+                let a = [
+                    wrap(origin + s),
+                    wrap(origin + s / 7),
+                    wrap(origin + s / 49),
+                ];
+                let b = [wrap(a[0] as i64 + 1), a[1], a[2]];
+                let c = [a[0], wrap(a[1] as i64 + 1), wrap(a[2] as i64 + 1)];
+                let mut cur = [a, b, c];
+                let steps = steps
+                    .iter()
+                    .map(|&(e, d)| {
+                        let edge = if e { StripEdge::CA } else { StripEdge::BC };
+                        let t0 = cur[0];
+                        let vertex = [0, 1, 2].map(|k| wrap(t0[k] as i64 + d[k] as i64));
+                        cur = next_triangle(&cur, edge, vertex);
+                        StripStep { edge, vertex }
+                    })
+                    .collect();
+                LatticeStrip {
+                    base: [a, b, c],
+                    steps,
+                }
+            })
+            .collect()
+    }
+
+    /// The kernels this machine can run.
+    fn kernels() -> Vec<Kernel> {
+        #[allow(unused_mut)]
+        let mut k = vec![Kernel::Portable];
+        #[cfg(target_arch = "x86_64")]
+        if crate::fast_decode_paper_avx2::available() {
+            k.push(Kernel::Avx2);
+        }
+        k
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(3000))]
+        /// Every compact kernel (the AVX2 one where the CPU has it, the
+        /// portable narrow loop, and the wide loop called directly)
+        /// accepts exactly what the checked decoder accepts, with the same
+        /// triangles and statistics: vertices that repeat (reuse, near and
+        /// explicit), residuals from a few bits to beyond the narrow and
+        /// AVX2 limits (`spread`), coordinates near the top of the lattice
+        /// (predictions that might not fit `i32`: the wide loop), bit flips
+        /// in the record header's box and widths or in the payload, a byte
+        /// appended, the payload cut short, a dirty reused output.
+        #[test]
+        fn every_compact_kernel_agrees_with_the_checked_decoder(
+            span_log in 2u32..22,
+            high in any::<bool>(),
+            spread_log in 1u32..22,
+            spec in proptest::collection::vec(
+                (any::<u32>(), proptest::collection::vec(
+                    (any::<bool>(), [any::<i32>(), any::<i32>(), any::<i32>()]), 0..120)),
+                1..6),
+            flips in proptest::collection::vec(any::<u32>(), 0..4),
+            extra in proptest::option::weighted(0.1, any::<u8>()),
+            cut in proptest::option::weighted(0.1, 1usize..4),
+        ) {
+            let n_vertex = 31;
+            let span = 1i64 << span_log;
+            let origin = if high { (1i64 << 31) - span } else { 0 };
+            let spread = 1i32 << spread_log;
+            let spec: Spec = spec
+                .into_iter()
+                .map(|(s, st)| (s, st.into_iter().map(|(e, d)| (e, d.map(|c| c % spread))).collect()))
+                .collect();
+            let h = header(n_vertex);
+            let s = strips(&spec, origin, span);
+            let (mut rec, _) = encode_block(&h, &s).expect("encodes");
+            flip_record_bits(&mut rec, &flips, 36);
+            let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
+            let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
+                return Ok(());
+            };
+            prop_assume!(rec.len() - BLOCK_HEADER_BYTES == rh.payload_bytes as usize);
+            rec.extend(extra);
+            if let Some(k) = cut {
+                rec.truncate((rec.len() - k).max(BLOCK_HEADER_BYTES + 1));
+            }
+            let payload = &rec[BLOCK_HEADER_BYTES..];
+            let ctx = BlockContext {
+                triangle_count: rh.triangle_count,
+                bbox: rh.bbox,
+                widths: rh.widths,
+            };
+            let (checked, _) = decode_both(&h, &ctx, payload);
+            if flips.is_empty() && extra.is_none() && cut.is_none() {
+                prop_assert!(checked.is_some(), "an encoded block decodes");
+            }
+            let buf = padded(payload.to_vec());
+            let stats0 = BlockStats {
+                widths: ctx.widths,
+                payload_bytes: payload.len() as u32,
+                record_bytes: (BLOCK_HEADER_BYTES + payload.len()) as u32,
+                ..BlockStats::default()
+            };
+            let dirty = spec[0].0 as usize % 300;
+            for k in kernels() {
+                // A reused, dirty output and list of other sizes, as in a
+                // streaming loop.
+                let mut tris = vec![[[7; 3]; 3]; dirty];
+                let mut list = vec![[9; 3]; dirty / 2];
+                let mut stats = stats0;
+                let got = compact_with(k, &ctx, &buf, payload.len(), &mut tris, &mut list, &mut stats)
+                    .ok()
+                    .map(|bits| {
+                        stats.payload_bits = bits;
+                        (tris, stats)
+                    });
+                prop_assert_eq!(&checked, &got, "kernel {:?}", k);
+            }
+            let w = ctx.widths;
+            if (2..=31).contains(&w.resid) && w.base <= 31 && w.index <= 32 {
+                let mut tris = vec![[[7; 3]; 3]; dirty];
+                let mut list = Vec::new();
+                let mut stats = stats0;
+                let r = WordBits::new(&buf, payload.len()).expect("padded");
+                let got = compact_wide(&ctx, r, &mut tris, &mut list, &mut stats)
+                    .ok()
+                    .map(|bits| {
+                        stats.payload_bits = bits;
+                        (tris, stats)
+                    });
+                prop_assert_eq!(&checked, &got, "wide loop");
+            }
+        }
+    }
 }
