@@ -5,9 +5,15 @@ same run, on the same machine, one core each.
 
 Usage:
   scripts/bench_pack_compare.py MESH.ply [MESH.ply ...] --lmax METRES [--m 25] [--reps 3] [--json OUT.json]
+      [--rounds N] [--codec-bench PATH=LABEL ...]
 
 MESH.ply: binary PLY from `uts subdivide` (e.g. the bunny at Lmax = diagonal/1000).
 The uts side runs `cargo run --release -p uts-format --example codec_bench`.
+With --codec-bench (repeatable), prebuilt codec_bench binaries are run
+instead, their rows prefixed by LABEL (e.g. an old build copied aside beside
+the new one). With --rounds N, every uts binary and the Python codecs run N
+times in turn (alternating, so that load changes hit all alike) and each
+row keeps its best round.
 Ratios are against Draco 14-bit decode measured in the same run.
 """
 
@@ -24,9 +30,12 @@ from pack_baselines import draco, meshopt, read_ply  # noqa: E402
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def uts_cases(mesh, lmax, m, reps):
-    cmd = ["cargo", "run", "--quiet", "--release", "-p", "uts-format", "--example", "codec_bench", "--",
-           mesh, str(lmax), str(m), str(reps)]
+def uts_cases(mesh, lmax, m, reps, binary=None):
+    args = [mesh, str(lmax), str(m), str(reps)]
+    if binary:
+        cmd = [binary] + args
+    else:
+        cmd = ["cargo", "run", "--quiet", "--release", "-p", "uts-format", "--example", "codec_bench", "--"] + args
     out = subprocess.run(cmd, cwd=ROOT, check=True, capture_output=True, text=True).stdout
     return [json.loads(l) for l in out.splitlines() if l.startswith("{")]
 
@@ -38,28 +47,41 @@ def main():
     ap.add_argument("--m", type=float, default=25.0)
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--json", help="write all results here")
+    ap.add_argument("--rounds", type=int, default=1, help="alternating rounds; each row keeps its best")
+    ap.add_argument("--codec-bench", action="append", default=[], metavar="PATH=LABEL",
+                    help="a prebuilt codec_bench binary and the label of its rows (repeatable)")
     a = ap.parse_args()
+    bins = [tuple(b.split("=", 1)) if "=" in b else (b, os.path.basename(b)) for b in a.codec_bench] or [(None, "")]
     results = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cpus",
                "runs": []}
     for mesh in a.meshes:
         pts, faces = read_ply(mesh)
-        rows = []
-        for c in uts_cases(mesh, a.lmax, a.m, a.reps):
-            results["paper_kernel"] = c.get("paper_kernel", "?")
-            rows.append({"codec": f"uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
-                         "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
-                         "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
-                         "max_error_m": c["max_error_m"]})
-            if "decode_into_tri_per_s" in c:
-                rows.append({"codec": f"uts {c['case']} M={c['m']:g} next_into",
-                             "bits_per_triangle": c["bits_per_triangle"], "bytes": c["bytes"],
-                             "decode_s": c["decode_into_s"], "decode_tri_per_s": c["decode_into_tri_per_s"],
-                             "encode_tri_per_s": c["encode_tri_per_s"],
-                             "decode_bytes_per_s": c["decode_into_tri_per_s"] * 36.0,
-                             "max_error_m": c["max_error_m"]})
-        for bits in (11, 12, 13, 14, 16):
-            rows.append(draco(pts, faces, bits, a.reps))
-        rows.append(meshopt(pts, faces, 16, a.reps))
+        best = {}
+
+        def keep(r):
+            if r["codec"] not in best or r["decode_tri_per_s"] > best[r["codec"]]["decode_tri_per_s"]:
+                best[r["codec"]] = r
+
+        for _ in range(a.rounds):
+            for binary, label in bins:
+                prefix = f"{label} " if label else ""
+                for c in uts_cases(mesh, a.lmax, a.m, a.reps, binary):
+                    results["paper_kernel"] = c.get("paper_kernel", "?")
+                    keep({"codec": f"{prefix}uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
+                          "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
+                          "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
+                          "max_error_m": c["max_error_m"]})
+                    if "decode_into_tri_per_s" in c:
+                        keep({"codec": f"{prefix}uts {c['case']} M={c['m']:g} next_into",
+                              "bits_per_triangle": c["bits_per_triangle"], "bytes": c["bytes"],
+                              "decode_s": c["decode_into_s"], "decode_tri_per_s": c["decode_into_tri_per_s"],
+                              "encode_tri_per_s": c["encode_tri_per_s"],
+                              "decode_bytes_per_s": c["decode_into_tri_per_s"] * 36.0,
+                              "max_error_m": c["max_error_m"]})
+            for bits in (11, 12, 13, 14, 16):
+                keep(draco(pts, faces, bits, a.reps))
+            keep(meshopt(pts, faces, 16, a.reps))
+        rows = list(best.values())
         base = next(r for r in rows if r["codec"] == "draco 14-bit")
         print(f"\n{os.path.basename(mesh)}: {len(faces)} triangles, Lmax {a.lmax} m, dl {a.lmax / a.m:.3e} m")
         print(f"{'codec':<36} {'bits/tri':>9} {'max err m':>10} {'decode Mtri/s':>14} {'GB/s out':>9} {'x draco14':>10}")

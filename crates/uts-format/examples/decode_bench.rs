@@ -17,14 +17,20 @@
 //! forces the portable one). Pin it to one core (`taskset -c 0`) for
 //! comparable numbers.
 //!
-//! Beside the wall-clock best (`s`), each API reports `cpu_s`: the best
-//! time the thread actually ran (`/proc/thread-self/schedstat`, Linux;
-//! `null` elsewhere), which excludes the time other jobs on the same core
-//! took from it, so that a loaded machine still gives comparable figures.
+//! Beside the wall-clock best (`s`), each API reports `cpu_s`: the mean
+//! time per run that the thread actually ran (`/proc/thread-self/schedstat`
+//! read before and after all runs, Linux; `null` elsewhere; use REPS >= 20
+//! so that the scheduler-tick granularity of that counter is small), which
+//! excludes the time other jobs on the same core took from it, so that a
+//! loaded machine still gives comparable figures.
+//! For a zstd file, `zstd_only` times the transport alone (the frame
+//! decompressed into a sink through `zstd::stream::read::Decoder`, as the
+//! reader reads it), its rates per triangle of the file.
 
 use std::io::Cursor;
 use std::time::Instant;
 
+use uts_format::header::{Transport, HEADER_BYTES};
 use uts_format::{BlockReader, DecodedBlock};
 
 /// Nanoseconds this thread has run on a CPU (`/proc/thread-self/schedstat`,
@@ -34,24 +40,25 @@ fn thread_run_ns() -> Option<u64> {
     s.split_whitespace().next()?.parse().ok()
 }
 
-/// Best wall time and best on-CPU time (`None` without schedstat) of `reps`
-/// runs of `f`, and its last result.
+/// Best wall time and mean on-CPU time (`None` without schedstat) of
+/// `reps` runs of `f`, and its last result. The kernel updates the run
+/// time at scheduler ticks and switches, so it is read once around all
+/// runs (a mean), not per run.
 fn best<T>(reps: usize, mut f: impl FnMut() -> T) -> (f64, Option<f64>, T) {
     let mut best_s = f64::INFINITY;
-    let mut best_cpu_s: Option<f64> = None;
     let mut last = None;
+    let c0 = thread_run_ns();
     for _ in 0..reps {
-        let c0 = thread_run_ns();
         let t = Instant::now();
         let v = f();
         best_s = best_s.min(t.elapsed().as_secs_f64());
-        if let (Some(a), Some(b)) = (c0, thread_run_ns()) {
-            let s = b.saturating_sub(a) as f64 * 1e-9;
-            best_cpu_s = Some(best_cpu_s.map_or(s, |x| x.min(s)));
-        }
         last = Some(v);
     }
-    (best_s, best_cpu_s, last.expect("reps >= 1"))
+    let cpu_s = match (c0, thread_run_ns()) {
+        (Some(a), Some(b)) if b > a => Some((b - a) as f64 * 1e-9 / reps as f64),
+        _ => None,
+    };
+    (best_s, cpu_s, last.expect("reps >= 1"))
 }
 
 fn main() {
@@ -80,6 +87,21 @@ fn main() {
             n
         });
         assert_eq!(n_iter, n_into);
+        // The transport alone: a zstd file's frame (after the 128-byte
+        // header) decompressed into a sink, as `BlockReader` reads it.
+        let zstd_only = (bytes.get(HEADER_BYTES..).is_some()
+            && BlockReader::open(Cursor::new(&bytes))
+                .expect("opens")
+                .header()
+                .transport
+                == Transport::Zstd)
+            .then(|| {
+                best(reps, || {
+                    let mut d = zstd::stream::read::Decoder::new(&bytes[HEADER_BYTES..])
+                        .expect("zstd frame");
+                    std::io::copy(&mut d, &mut std::io::sink()).expect("decompresses")
+                })
+            });
         let t = n_into as f64;
         let api = |s: f64, cpu_s: Option<f64>| {
             let cpu = match cpu_s {
@@ -92,8 +114,12 @@ fn main() {
                 36.0 * t / s
             )
         };
+        let zstd = match zstd_only {
+            Some((s, cpu_s, _)) => api(s, cpu_s),
+            None => "null".into(),
+        };
         println!(
-            "{{\"file\": \"{path}\", \"paper_kernel\": \"{}\", \"triangles\": {n_into}, \"bytes\": {}, \"iter\": {}, \"next_into\": {}}}",
+            "{{\"file\": \"{path}\", \"paper_kernel\": \"{}\", \"triangles\": {n_into}, \"bytes\": {}, \"iter\": {}, \"next_into\": {}, \"zstd_only\": {zstd}}}",
             uts_format::decoder::paper_kernel_name(),
             bytes.len(),
             api(iter_s, iter_cpu_s),

@@ -3,8 +3,9 @@
 //! [`crate::profile_compact::decode`], decoded word-at-a-time with the
 //! per-vertex "inside the block box" checks replaced by one comparison of
 //! the decoded vertices' exact box with the stored box at the end. The
-//! paper decoder's kernels live in [`crate::fast_decode_paper`]; this file
-//! keeps the compact decoder and the helpers both share.
+//! paper decoder's kernels live in [`crate::fast_decode_paper`], the
+//! compact decoder's in [`crate::fast_decode_compact`]; this file keeps the
+//! helpers they share.
 //!
 //! Why this is the same acceptance rule: the checked decoders reject a block
 //! when a vertex lies outside the stored box or when the exact box of the
@@ -13,7 +14,8 @@
 //! once per block after the decode loop ([`finish`]). Coordinates are
 //! computed in `i64` (no overflow: inputs are `i32`, residuals at most 31
 //! bits) and stored as `-1` when they do not fit `0..=i32::MAX` ([`coord`]),
-//! so no value wraps into the box.
+//! so no value wraps into the box; the kernels that compute in `i32` say
+//! why the first vertex outside the box cannot wrap into it.
 //!
 //! On any failure the fast decoder returns [`Fallback`] and the caller
 //! decodes the block again with the checked decoder, which reports the
@@ -28,11 +30,13 @@
 //! compact: up to `2 + 3 w_resid` bits) is extracted from one word when it
 //! fits. Component widths 2..=16 are compile-time constants
 //! (`dispatch_width!`), so field extraction is constant shifts. The load
-//! index is clamped to the payload end (the buffer carries
-//! [`crate::bits::PAD_BYTES`] of zero padding), so a payload that runs out
-//! keeps reading its last word, is decoded to garbage of bounded size (the
-//! loops are bounded by `triangle_count`), and is rejected by the final
-//! position check.
+//! is a bounds-checked slice read (the buffer carries
+//! [`crate::bits::PAD_BYTES`] of zero padding; past its end a load reads
+//! 0), so a payload that runs out is decoded to garbage of bounded size
+//! (the loops are bounded by `triangle_count`) and rejected by the final
+//! position check. The load index is not clamped to the payload end: the
+//! clamp lengthened the dependency chain from one record's position to the
+//! next.
 
 use crate::bits::PAD_BYTES;
 use crate::block::BlockContext;
@@ -80,12 +84,46 @@ impl<'a> WordBits<'a> {
     /// The next 64 bits from the current position (at least 57 valid).
     #[inline(always)]
     pub(crate) fn peek(&self) -> u64 {
-        let byte = (self.pos >> 3) as usize;
+        self.peek_at(self.pos)
+    }
+
+    /// The 64 bits from bit `pos` on (at least 57 valid; 0 past the buffer).
+    #[inline(always)]
+    pub(crate) fn peek_at(&self, pos: u64) -> u64 {
+        let byte = (pos >> 3) as usize;
         let w = match self.buf.get(byte..byte + 8) {
             Some(s) => u64::from_le_bytes([s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7]]),
             None => 0,
         };
-        w >> (self.pos & 7)
+        w >> (pos & 7)
+    }
+
+    /// The current bit position.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn position(&self) -> u64 {
+        self.pos
+    }
+
+    /// Moves to bit `pos`.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn seek(&mut self, pos: u64) {
+        self.pos = pos;
+    }
+
+    /// Bits of the payload (its padding excluded).
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn len_bits(&self) -> u64 {
+        self.len_bytes as u64 * 8
+    }
+
+    /// The buffer: the payload and at least [`PAD_BYTES`] more.
+    #[cfg(target_arch = "x86_64")]
+    #[inline(always)]
+    pub(crate) fn buf(&self) -> &'a [u8] {
+        self.buf
     }
 
     #[inline(always)]

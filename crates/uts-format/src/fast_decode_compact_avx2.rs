@@ -21,7 +21,8 @@
 //!   data except the rare escape. The scalar side selects the reuse index
 //!   (near or explicit), the record length, `last` and the list length.
 //!   A reuse index outside the vertices decoded so far rejects the block
-//!   (tested together with the reuse flag, so the branch is predictable).
+//!   (the index is masked by the reuse flag before the one compare, so the
+//!   branch is never taken on valid data).
 //! - The predicted vertex is stored at the list's next slot for every
 //!   record; the list length advances only for a new vertex. List slots
 //!   are 16 bytes apart (one store per slot, so that reusing a vertex
@@ -42,9 +43,13 @@
 //!   offsets 0, 12 and 24 into the output vector's reserved capacity (one
 //!   spare element takes the last overhang), and the length is set once
 //!   every triangle is written, as in the paper kernel.
-//! - Loads go through [`WordBits`] (a bounds-checked slice read), so a
-//!   payload that runs out reads zeros and is rejected by the final
-//!   position check.
+//! - A strip's records are read by raw loads when the strip cannot reach
+//!   the payload end even if every record were the longest possible (an
+//!   escape, or an explicit index): `(len - 1) max_rec` bits, checked once
+//!   per strip. Other strips (the last few of a block, or a payload that
+//!   runs out) use bounds-checked loads ([`WordBits::peek_at`]), which read
+//!   zeros past the buffer, so a payload that runs out is rejected by the
+//!   final position check.
 
 use std::arch::x86_64::*;
 
@@ -55,6 +60,15 @@ use crate::profile_compact::NEAR_DELTAS;
 
 /// Widest residual the kernel decodes (`2 + 3 w <= 32`, one 32-bit lane).
 pub(crate) const MAX_RESID_BITS: u32 = 10;
+
+/// The 64 payload bits from bit `pos` on (at least 57 valid).
+///
+/// # Safety
+/// `pos / 8 + 8 <= ` the length of the buffer `src` points into.
+#[inline(always)]
+unsafe fn load(src: *const u8, pos: u64) -> u64 {
+    u64::from_le(src.add((pos >> 3) as usize).cast::<u64>().read_unaligned()) >> (pos & 7)
+}
 
 #[inline(always)]
 unsafe fn vec(p: LatticePoint) -> __m128i {
@@ -107,6 +121,11 @@ pub(crate) unsafe fn compact(
     let esc_code = 1u64 << (wr + 1);
     let pred_rec = 2 + 3 * wr;
     let expl_rec = 3 + wi;
+    // The longest record: a prediction with an escape, or an explicit
+    // reuse index.
+    let max_rec = (pred_rec + 3 * wb).max(expl_rec) as u64;
+    let src = r.buf().as_ptr();
+    let len_bits = r.len_bits();
     let mut lo = _mm_set1_epi32(i32::MAX);
     let mut hi = _mm_set1_epi32(i32::MIN);
     let mut last: i64 = 0;
@@ -162,63 +181,91 @@ pub(crate) unsafe fn compact(
         let end = dst0.add(36 * (done + len));
         done += len;
         let (mut a, mut b) = (a, b);
-        while p < end {
-            let word = r.peek();
-            let reuse = word & 2 != 0;
-            let x = _mm_set1_epi32(word as i32);
-            let f = _mm_srav_epi32(_mm_sllv_epi32(x, shl), sra);
-            let e = _mm_shuffle_epi32::<0xFF>(f);
-            let t0 = _mm_blendv_epi8(c, a, e);
-            let t1 = _mm_blendv_epi8(b, c, e);
-            // Reuse flag 0 and dx the escape code, in one test.
-            let v = if word & esc_field == esc_code {
-                // Escape: `dy = dz = 0`, then the vertex as a base vertex.
-                if (word >> (2 + wr)) & mask(2 * wr) != 0 {
-                    return Err(Fallback);
+        // The strip's records with loads through `$ld` (bit position to
+        // 64 bits); `pos` is the reader's position, kept in a register.
+        let mut pos = r.position();
+        macro_rules! records {
+            ($ld:expr) => {
+                while p < end {
+                    let word = $ld(pos);
+                    let reuse = word & 2 != 0;
+                    let x = _mm_set1_epi32(word as i32);
+                    let f = _mm_srav_epi32(_mm_sllv_epi32(x, shl), sra);
+                    let e = _mm_shuffle_epi32::<0xFF>(f);
+                    let t0 = _mm_blendv_epi8(c, a, e);
+                    let t1 = _mm_blendv_epi8(b, c, e);
+                    // Reuse flag 0 and dx the escape code, in one test.
+                    let v = if word & esc_field == esc_code {
+                        // Escape: `dy = dz = 0`, then the vertex as a base
+                        // vertex.
+                        if (word >> (2 + wr)) & mask(2 * wr) != 0 {
+                            return Err(Fallback);
+                        }
+                        pos += pred_rec as u64;
+                        let mut q = [0i64; 3];
+                        for (k, c) in q.iter_mut().enumerate() {
+                            *c = lo_box[k] + ($ld(pos) & mask(wb)) as i64;
+                            pos += wb as u64;
+                        }
+                        let v = vec(point(q));
+                        // SAFETY: as for a base vertex.
+                        _mm_storeu_si128(lp.add(16 * n).cast(), v);
+                        n += 1;
+                        escapes += 1;
+                        v
+                    } else {
+                        let o = _mm_blendv_epi8(a, b, e);
+                        let pred = _mm_add_epi32(_mm_sub_epi32(_mm_add_epi32(t0, t1), o), f);
+                        // Both reuse readings, then a select (no branch).
+                        let near = word & 4 != 0;
+                        let near_idx = last + NEAR_DELTAS[((word >> 3) & 3) as usize];
+                        let expl_idx = ((word >> 3) & mask(wi)) as i64;
+                        let idx = if near { near_idx } else { expl_idx };
+                        // The index to load: `idx` for a reuse record, 0 (a
+                        // decoded vertex: `n >= 1` here, since a block's
+                        // first vertex cannot be a reuse) for a new vertex.
+                        // An index outside the list rejects the block; one
+                        // compare, so a branch that is never taken on valid
+                        // data (testing the garbage `idx` of a new-vertex
+                        // record would be random).
+                        let ri = (idx as u64) & ((word >> 1) & 1).wrapping_neg();
+                        if ri >= n as u64 {
+                            return Err(Fallback);
+                        }
+                        // SAFETY: `ri < n <= 3 total`, a slot of the list.
+                        let old = _mm_loadu_si128(lp.add(16 * ri as usize).cast());
+                        let m = _mm_srai_epi32::<31>(_mm_slli_epi32::<30>(x));
+                        let v = _mm_blendv_epi8(pred, old, m);
+                        // SAFETY: `n < 3 total` before a vertex is added.
+                        _mm_storeu_si128(lp.add(16 * n).cast(), pred);
+                        n += !reuse as usize;
+                        last = if reuse { idx } else { last };
+                        let reuse_rec = if near { 5 } else { expl_rec };
+                        pos += if reuse { reuse_rec } else { pred_rec } as u64;
+                        v
+                    };
+                    lo = _mm_min_epi32(lo, v);
+                    hi = _mm_max_epi32(hi, v);
+                    _mm_storeu_si128(p.cast(), t0);
+                    _mm_storeu_si128(p.add(12).cast(), t1);
+                    _mm_storeu_si128(p.add(24).cast(), v);
+                    (a, b, c) = (t0, t1, v);
+                    p = p.add(36);
                 }
-                r.skip(pred_rec);
-                let v = vec(absolute(&mut r));
-                // SAFETY: as for a base vertex.
-                _mm_storeu_si128(lp.add(16 * n).cast(), v);
-                n += 1;
-                escapes += 1;
-                v
-            } else {
-                let o = _mm_blendv_epi8(a, b, e);
-                let pred = _mm_add_epi32(_mm_sub_epi32(_mm_add_epi32(t0, t1), o), f);
-                // Both reuse readings, then a select (no branch).
-                let near = word & 4 != 0;
-                let near_idx = last + NEAR_DELTAS[((word >> 3) & 3) as usize];
-                let expl_idx = ((word >> 3) & mask(wi)) as i64;
-                let idx = if near { near_idx } else { expl_idx };
-                // A reuse index outside the list rejects the block: one
-                // test of both flags (a well-predicted branch; a test of
-                // the reuse flag alone would not be).
-                let outside = ((idx as u64) >= n as u64) as u64;
-                if outside & (word >> 1) & 1 != 0 {
-                    return Err(Fallback);
-                }
-                let ri = if outside == 0 { idx as usize } else { 0 };
-                // SAFETY: `ri < n` or `ri = 0`, and `n <= 3 total`.
-                let old = _mm_loadu_si128(lp.add(16 * ri).cast());
-                let m = _mm_srai_epi32::<31>(_mm_slli_epi32::<30>(x));
-                let v = _mm_blendv_epi8(pred, old, m);
-                // SAFETY: `n < 3 total` before a vertex is added.
-                _mm_storeu_si128(lp.add(16 * n).cast(), pred);
-                n += !reuse as usize;
-                last = if reuse { idx } else { last };
-                let reuse_rec = if near { 5 } else { expl_rec };
-                r.skip(if reuse { reuse_rec } else { pred_rec });
-                v
             };
-            lo = _mm_min_epi32(lo, v);
-            hi = _mm_max_epi32(hi, v);
-            _mm_storeu_si128(p.cast(), t0);
-            _mm_storeu_si128(p.add(12).cast(), t1);
-            _mm_storeu_si128(p.add(24).cast(), v);
-            (a, b, c) = (t0, t1, v);
-            p = p.add(36);
         }
+        if pos + (len as u64 - 1) * max_rec <= len_bits {
+            // SAFETY (every load of the strip): record `k` (from 0) starts
+            // at most at `pos + k max_rec` and its escape fields end at most
+            // at `pos + (k + 1) max_rec <= len_bits`, so every 8-byte load
+            // starts at a byte `<= len_bytes` and ends inside the buffer
+            // (`len_bytes + PAD_BYTES <= buf.len()`).
+            records!(|q: u64| load(src, q));
+        } else {
+            // Near the end of the payload (or past it): checked loads.
+            records!(|q: u64| r.peek_at(q));
+        }
+        r.seek(pos);
     }
     let bits = crate::fast_decode::finish_end(&r)?;
     let mut bb = [[0i32; 4]; 2];
