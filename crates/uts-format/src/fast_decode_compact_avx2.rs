@@ -58,6 +58,9 @@ use crate::fast_decode::{mask, point, strip_len, Fallback, WordBits};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::profile_compact::NEAR_DELTAS;
 
+/// The near-reuse flag of an entry of the record-code table.
+const CODE_NEAR: u64 = 1 << 9;
+
 /// Widest residual the kernel decodes (`2 + 3 w <= 32`, one 32-bit lane).
 pub(crate) const MAX_RESID_BITS: u32 = 10;
 
@@ -126,6 +129,18 @@ pub(crate) unsafe fn compact(
     let max_rec = (pred_rec + 3 * wb).max(expl_rec) as u64;
     let src = r.buf().as_ptr();
     let len_bits = r.len_bits();
+    // Per 4-bit code `reuse | near << 1 | k << 2` after the control bit:
+    // the record's length in bits 0..8, 1 in bit 8 for a new vertex,
+    // `CODE_NEAR` for a near reuse, and the near delta in bits 32..64.
+    let code: [u64; 16] = std::array::from_fn(|i| {
+        if i & 1 == 0 {
+            pred_rec as u64 | 1 << 8
+        } else if i & 2 == 0 {
+            expl_rec as u64
+        } else {
+            5 | CODE_NEAR | (NEAR_DELTAS[i >> 2] as u64) << 32
+        }
+    });
     let mut lo = _mm_set1_epi32(i32::MAX);
     let mut hi = _mm_set1_epi32(i32::MIN);
     let mut last: i64 = 0;
@@ -216,11 +231,17 @@ pub(crate) unsafe fn compact(
                     } else {
                         let o = _mm_blendv_epi8(a, b, e);
                         let pred = _mm_add_epi32(_mm_sub_epi32(_mm_add_epi32(t0, t1), o), f);
-                        // Both reuse readings, then a select (no branch).
-                        let near = word & 4 != 0;
-                        let near_idx = last + NEAR_DELTAS[((word >> 3) & 3) as usize];
+                        // Both reuse readings, then a select (no branch);
+                        // the record's length, list growth, near flag and
+                        // near delta from one table entry (`CODE`).
+                        let t = code[((word >> 1) & 15) as usize];
+                        let near_idx = last + (t as i64 >> 32);
                         let expl_idx = ((word >> 3) & mask(wi)) as i64;
-                        let idx = if near { near_idx } else { expl_idx };
+                        let idx = if t & CODE_NEAR != 0 {
+                            near_idx
+                        } else {
+                            expl_idx
+                        };
                         // The index to load: `idx` for a reuse record, 0 (a
                         // decoded vertex: `n >= 1` here, since a block's
                         // first vertex cannot be a reuse) for a new vertex.
@@ -238,10 +259,9 @@ pub(crate) unsafe fn compact(
                         let v = _mm_blendv_epi8(pred, old, m);
                         // SAFETY: `n < 3 total` before a vertex is added.
                         _mm_storeu_si128(lp.add(16 * n).cast(), pred);
-                        n += !reuse as usize;
+                        n += ((t >> 8) & 1) as usize;
                         last = if reuse { idx } else { last };
-                        let reuse_rec = if near { 5 } else { expl_rec };
-                        pos += if reuse { reuse_rec } else { pred_rec } as u64;
+                        pos += t & 0xff;
                         v
                     };
                     lo = _mm_min_epi32(lo, v);
