@@ -14,6 +14,11 @@ instead, their rows prefixed by LABEL (e.g. an old build copied aside beside
 the new one). With --rounds N, every uts binary and the Python codecs run N
 times in turn (alternating, so that load changes hit all alike) and each
 row keeps its best round.
+With --cpu-time, every decode rate is per second of on-CPU time instead of
+wall time: uts from codec_bench's `decode_cpu_s` (the mean over REPS, from
+/proc/thread-self/schedstat), Draco and meshoptimizer from Python's
+time.thread_time (the best of REPS), so that other jobs on a loaded
+machine do not count.
 Ratios are against Draco 14-bit decode measured in the same run.
 """
 
@@ -23,8 +28,11 @@ import os
 import platform
 import subprocess
 import sys
+import time
+import types
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import pack_baselines  # noqa: E402
 from pack_baselines import draco, meshopt, read_ply  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -50,7 +58,11 @@ def main():
     ap.add_argument("--rounds", type=int, default=1, help="alternating rounds; each row keeps its best")
     ap.add_argument("--codec-bench", action="append", default=[], metavar="PATH=LABEL",
                     help="a prebuilt codec_bench binary and the label of its rows (repeatable)")
+    ap.add_argument("--cpu-time", action="store_true", help="decode rates per on-CPU second (see above)")
     a = ap.parse_args()
+    if a.cpu_time:
+        # pack_baselines times its decoders with time.perf_counter.
+        pack_baselines.time = types.SimpleNamespace(perf_counter=time.thread_time)
     bins = [tuple(b.split("=", 1)) if "=" in b else (b, os.path.basename(b)) for b in a.codec_bench] or [(None, "")]
     results = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cpus",
                "runs": []}
@@ -67,6 +79,11 @@ def main():
                 prefix = f"{label} " if label else ""
                 for c in uts_cases(mesh, a.lmax, a.m, a.reps, binary):
                     results["paper_kernel"] = c.get("paper_kernel", "?")
+                    if a.cpu_time:
+                        for k in ("decode", "decode_into"):
+                            c[f"{k}_s"] = c[f"{k}_cpu_s"]
+                            c[f"{k}_tri_per_s"] = c[f"{k}_cpu_tri_per_s"]
+                        c["decode_bytes_per_s"] = c["decode_tri_per_s"] * 36.0
                     keep({"codec": f"{prefix}uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
                           "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
                           "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
@@ -94,7 +111,9 @@ def main():
                   f"{r['decode_tri_per_s'] / 1e6:>14.2f} {gbs} {r['decode_vs_draco14']:>10.2f}")
         results["runs"].append({"mesh": os.path.basename(mesh), "triangles": int(len(faces)), "lmax_m": a.lmax,
                                 "m": a.m, "rows": rows})
-    print(f"\nmachine: {results['machine']}; uts paper decode kernel: {results.get('paper_kernel', '?')}")
+    results["clock"] = "on-CPU time" if a.cpu_time else "wall time"
+    print(f"\nmachine: {results['machine']}; uts paper decode kernel: {results.get('paper_kernel', '?')}; "
+          f"rates per second of {results['clock']}")
     if a.json:
         with open(a.json, "w") as f:
             json.dump(results, f, indent=1)

@@ -13,7 +13,10 @@
 //! (36 bytes per decoded lattice triangle), measured max error. Decode is
 //! timed twice per repetition: through the `BlockReader` iterator (one new
 //! `DecodedBlock` per block) and through `BlockReader::next_into` (one
-//! reused `DecodedBlock`).
+//! reused `DecodedBlock`), REPS times each; `decode_cpu_s` and
+//! `decode_into_cpu_s` are the mean on-CPU seconds per decode of each
+//! (`/proc/thread-self/schedstat` read around the REPS runs, Linux; -1
+//! elsewhere), which exclude what other jobs on the same core took.
 
 use std::io::Cursor;
 use std::time::Instant;
@@ -28,6 +31,13 @@ use uts_format::{BlockReader, DecodedBlock, Profile};
 #[path = "compact2_stats/ply.rs"]
 mod ply;
 use ply::read_ply;
+
+/// Nanoseconds this thread has run on a CPU (`/proc/thread-self/schedstat`,
+/// first field), or `None` where that file does not exist.
+fn thread_run_ns() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    s.split_whitespace().next()?.parse().ok()
+}
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
@@ -90,6 +100,7 @@ fn main() {
         let mut into_s = f64::INFINITY;
         let mut count = 0usize;
         let mut block = DecodedBlock::empty();
+        let c0 = thread_run_ns();
         for _ in 0..reps {
             let t = Instant::now();
             let mut n = 0usize;
@@ -98,6 +109,9 @@ fn main() {
             }
             dec_s = dec_s.min(t.elapsed().as_secs_f64());
             count = n;
+        }
+        let c1 = thread_run_ns();
+        for _ in 0..reps {
             let t = Instant::now();
             let mut n = 0usize;
             let mut r = BlockReader::open(Cursor::new(&bytes)).expect("opens");
@@ -107,6 +121,14 @@ fn main() {
             into_s = into_s.min(t.elapsed().as_secs_f64());
             assert_eq!(n, count);
         }
+        let c2 = thread_run_ns();
+        // Mean on-CPU seconds per decode, or a negative value without
+        // schedstat.
+        let cpu = |a: Option<u64>, b: Option<u64>| match (a, b) {
+            (Some(a), Some(b)) if b > a => (b - a) as f64 * 1e-9 / reps as f64,
+            _ => -1.0,
+        };
+        let (dec_cpu_s, into_cpu_s) = (cpu(c0, c1), cpu(c1, c2));
         let tris = BlockReader::open(Cursor::new(&bytes))
             .unwrap()
             .read_all_triangles()
@@ -115,7 +137,7 @@ fn main() {
             measure_decoded_error(&mesh, &header.expect("packed").lattice, &tris).expect("exact");
         let t = count as f64;
         println!(
-            "{{\"case\": \"{name}\", \"paper_kernel\": \"{}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"decode_into_s\": {:.4}, \"decode_into_tri_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
+            "{{\"case\": \"{name}\", \"paper_kernel\": \"{}\", \"m\": {m}, \"lmax_m\": {lmax}, \"triangles\": {count}, \"bytes\": {}, \"bits_per_triangle\": {:.4}, \"encode_s\": {:.4}, \"decode_s\": {:.4}, \"encode_tri_per_s\": {:.4e}, \"decode_tri_per_s\": {:.4e}, \"decode_bytes_per_s\": {:.4e}, \"decode_into_s\": {:.4}, \"decode_into_tri_per_s\": {:.4e}, \"decode_cpu_s\": {:.5}, \"decode_cpu_tri_per_s\": {:.4e}, \"decode_into_cpu_s\": {:.5}, \"decode_into_cpu_tri_per_s\": {:.4e}, \"max_error_m\": {:.6e}, \"max_error_dl\": {:.4}}}",
             uts_format::decoder::paper_kernel_name(),
             bytes.len(),
             bytes.len() as f64 * 8.0 / t,
@@ -126,6 +148,10 @@ fn main() {
             t * 36.0 / dec_s,
             into_s,
             t / into_s,
+            dec_cpu_s,
+            t / dec_cpu_s,
+            into_cpu_s,
+            t / into_cpu_s,
             err.max_error_m,
             err.max_error_lsb
         );

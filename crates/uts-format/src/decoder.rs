@@ -155,6 +155,8 @@ pub(crate) fn read_block_after_header_into<R: Read>(
 /// 10 bits; wider ones use the portable kernel) or `"portable"` (any other
 /// CPU, or `UTS_DECODE_KERNEL=portable` in the environment). Both decode
 /// the same triangles and accept the same files; for benchmark reports.
+/// Compact payloads follow the same choice (their AVX2 kernel takes
+/// residual widths up to 10 bits).
 pub fn paper_kernel_name() -> &'static str {
     match crate::fast_decode_paper::kernel() {
         crate::fast_decode_paper::Kernel::Portable => "portable",
