@@ -34,6 +34,7 @@ use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use uts_mesh::Mesh;
 
+use crate::chart::{self, ChartLimits, Charts, Domain, Ring2};
 use crate::normals::{edge_data, Prepared};
 use crate::scheme::{edge_point, interior_point, EdgeData, Scheme, TriCtx};
 use crate::tessellate::{ring_starts, tessellate, Choice, Flat, Tess};
@@ -121,6 +122,7 @@ pub fn run(
     scheme: Scheme,
     lmax_m: f64,
     max_triangles: u64,
+    chart_limits: ChartLimits,
     progress: Option<Progress>,
 ) -> Result<(Mesh, GenStats), SubdivError> {
     let t0 = Instant::now();
@@ -163,13 +165,22 @@ pub fn run(
             .fold(1.0f64, |m, &e| m.max(plans[e as usize].stretch));
         LATTICE_SPACING / s
     };
-    // Edge point offsets.
+    // Charts (sequential greedy growth: independent of the thread count).
+    let charts = chart::grow(prep, &plans, target, chart_limits);
+    // Edge point offsets (none for edges inside a chart).
+    let own_points = |e: usize| -> u64 {
+        if charts.interior_edge[e] {
+            0
+        } else {
+            (plans[e].count as u64 - 1) * plans[e].curves as u64
+        }
+    };
     let nv0 = prep.positions.len() as u64;
     let mut offsets = Vec::with_capacity(plans.len());
     let mut acc = nv0;
-    for p in &plans {
+    for e in 0..plans.len() {
         offsets.push(acc);
-        acc += (p.count as u64 - 1) * p.curves as u64;
+        acc += own_points(e);
     }
     if acc >= FLAG as u64 {
         return Err(SubdivError::TooManyVertices { count: acc });
@@ -196,9 +207,8 @@ pub fn run(
     {
         let mut rest: &mut [Vec3] = &mut edge_pts;
         let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
-        for p in &plans {
-            let (a, b) =
-                std::mem::take(&mut rest).split_at_mut(((p.count - 1) * p.curves as u32) as usize);
+        for e in 0..plans.len() {
+            let (a, b) = std::mem::take(&mut rest).split_at_mut(own_points(e) as usize);
             slices.push(a);
             rest = b;
         }
@@ -206,6 +216,9 @@ pub fn run(
             .into_par_iter()
             .zip(plans.par_iter())
             .for_each(|(s, p)| {
+                if s.is_empty() {
+                    return;
+                }
                 let n = p.count;
                 for side in 0..p.curves as usize {
                     for i in 1..n {
@@ -227,10 +240,30 @@ pub fn run(
     // order. The running count is exact; once it passes the limit the
     // output is dropped and the rest only counted, so the refusal names the
     // exact count and memory never holds more than the limit.
-    let n_chunks = tris.len().div_ceil(CHUNK);
+    // Chunks: consecutive charts of at least CHUNK input triangles.
+    let mut chunk_start: Vec<usize> = vec![0];
+    let mut in_chunk = 0;
+    for c in 0..charts.len() {
+        in_chunk += charts.chart(c).len();
+        if in_chunk >= CHUNK {
+            chunk_start.push(c + 1);
+            in_chunk = 0;
+        }
+    }
+    if *chunk_start.last().unwrap_or(&0) != charts.len() {
+        chunk_start.push(charts.len());
+    }
+    let n_chunks = chunk_start.len() - 1;
     let wave = (rayon::current_num_threads() * 2).max(1);
     let mut stats = GenStats {
         cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
+        charts: (0..charts.len())
+            .filter(|&c| charts.chart(c).len() > 1)
+            .count() as u64,
+        chart_triangles: (0..charts.len())
+            .map(|c| charts.chart(c).len())
+            .filter(|&n| n > 1)
+            .sum::<usize>() as u64,
         plan_s,
         ..GenStats::default()
     };
@@ -242,14 +275,19 @@ pub fn run(
         let outs: Vec<ChunkOut> = (w0..(w0 + wave).min(n_chunks))
             .into_par_iter()
             .map_init(Scratch::default, |sc, c| {
-                let r = c * CHUNK..((c + 1) * CHUNK).min(tris.len());
-                let n = r.len() as u64;
-                let o = ctx.chunk(r, &h_of, keep, sc);
+                let r = chunk_start[c]..chunk_start[c + 1];
+                let n = charts.start[r.end] as u64 - charts.start[r.start] as u64;
+                let o = ctx.chunk(&charts, r, &h_of, keep, sc);
                 done.fetch_add(n, Ordering::Relaxed);
                 o
             })
             .collect();
         for o in outs {
+            if o.internal {
+                return Err(SubdivError::Internal(
+                    "a chart failed the flattening it passed while growing".into(),
+                ));
+            }
             total_t += o.n_tris;
             total_p += o.n_points;
             stats.folds += o.folds;
@@ -295,6 +333,8 @@ pub fn run(
 /// One chunk's output: interior points and triangles (interior points
 /// flagged with [`FLAG`], numbered within the chunk).
 struct ChunkOut {
+    /// A chart failed the flattening it passed while growing (a bug).
+    internal: bool,
     points: Vec<Vec3>,
     tris: Vec<[u32; 3]>,
     n_tris: u64,
@@ -312,6 +352,7 @@ struct Scratch {
     ring_p: Vec<DVec3>,
     ring_id: Vec<u32>,
     ring_b: Vec<[f64; 3]>,
+    ring_n: Vec<DVec3>,
 }
 
 /// Level of the probe grid of [`interior_stretch`] (at most).
@@ -376,6 +417,12 @@ pub fn interior_stretch(
     } else {
         1.0
     }
+}
+
+/// Experiment switch: measure the chart lattice's stretch against the
+/// projected triangles (true) or their own shape (false).
+fn chart_tilt() -> bool {
+    std::env::var("UTS_CHART_TILT").map_or(true, |v| v != "0")
 }
 
 #[derive(Clone, Copy)]
@@ -467,14 +514,167 @@ impl Ctx<'_> {
         )
     }
 
+    /// The scheme's view of input triangle `t` and its three edge counts.
+    fn tri_ctx(&self, t: usize) -> (TriCtx<'_>, [u32; 3]) {
+        let prep = self.prep;
+        let tri = prep.mesh.triangles[t];
+        let te = prep.edges.tri_edges[t];
+        let mut reversed = [false; 3];
+        let mut side = [0usize; 3];
+        let mut counts = [0u32; 3];
+        for k in 0..3 {
+            let e = &prep.edges.edges[te[k] as usize];
+            reversed[k] = tri[k] != e.v[0];
+            let plan = &self.plans[te[k] as usize];
+            side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
+                1
+            } else {
+                0
+            };
+            counts[k] = plan.count;
+        }
+        let ctx = TriCtx {
+            p: tri.map(|i| prep.positions[i as usize]),
+            n: prep.corner_normals[t],
+            edges: te.map(|e| &self.plans[e as usize].data),
+            reversed,
+            side,
+        };
+        (ctx, counts)
+    }
+
+    /// Tessellates chart `c` (of several triangles) and appends it to `out`.
+    fn chart(&self, charts: &Charts, c: usize, keep: bool, sc: &mut Scratch, out: &mut ChunkOut) {
+        let prep = self.prep;
+        let ch = charts.chart(c);
+        let Some(dom) = Domain::new(prep, ch, &charts.owner, c as u32, self.target) else {
+            out.internal = true;
+            return;
+        };
+        let ctxs: Vec<(TriCtx<'_>, [u32; 3])> =
+            ch.iter().map(|&t| self.tri_ctx(t as usize)).collect();
+        // The ring: each border side's corner, then its stored edge points.
+        sc.ring_p.clear();
+        sc.ring_id.clear();
+        sc.ring_n.clear();
+        let mut counts = Vec::with_capacity(dom.sides.len());
+        for s in &dom.sides {
+            let (tc, cn) = &ctxs[s.lt as usize];
+            let t = ch[s.lt as usize] as usize;
+            let k = s.k as usize;
+            let e = prep.edges.tri_edges[t][k] as usize;
+            let cnt = cn[k];
+            counts.push(cnt);
+            sc.ring_p.push(tc.p[k]);
+            sc.ring_id.push(prep.mesh.triangles[t][k]);
+            sc.ring_n.push(tc.n[k]);
+            for i in 1..cnt {
+                let ic = if tc.reversed[k] { cnt - i } else { i };
+                let id = self.offsets[e] + (tc.side[k] as u64) * (cnt as u64 - 1) + (ic as u64 - 1);
+                sc.ring_id.push(id as u32);
+                sc.ring_p
+                    .push(self.edge_pts[(id - self.nv0) as usize].as_dvec3());
+                let s = i as f64 / cnt as f64;
+                sc.ring_n.push(tc.n[k] * (1.0 - s) + tc.n[(k + 1) % 3] * s);
+            }
+        }
+        let ring = Ring2::new(&dom, &counts);
+        let scheme = self.scheme;
+        // Lattice spacing: the largest stretch of any triangle's edges or
+        // interior, measured against its projected shape.
+        let mut stretch = 1.0f64;
+        let (mut s_sum, mut w_sum) = (0.0f64, 0.0f64);
+        for (lt, (tc, cn)) in ctxs.iter().enumerate() {
+            let t = ch[lt] as usize;
+            let mut st = 1.0f64;
+            for e in prep.edges.tri_edges[t] {
+                st = st.max(self.plans[e as usize].stretch);
+            }
+            let flat = if chart_tilt() {
+                Flat { q: dom.q[lt] }
+            } else {
+                Flat::new(&tc.p, self.target)
+            };
+            let eval = |b: [f64; 3]| interior_point(scheme, tc, b);
+            st = st.max(interior_stretch(
+                &flat,
+                *cn,
+                self.target,
+                &eval,
+                &mut sc.probe,
+            ));
+            stretch = stretch.max(st);
+            let w = Flat { q: dom.q[lt] }.area2();
+            s_sum += st * w;
+            w_sum += w;
+        }
+        let mode = std::env::var("UTS_CHART_H").unwrap_or_default();
+        if mode == "mean" && w_sum > 0.0 {
+            stretch = s_sum / w_sum;
+        }
+        let h = LATTICE_SPACING / stretch;
+        let map = |p: glam::DVec2| -> (DVec3, DVec3) {
+            let (lt, b, _) = dom.locate(p);
+            let (tc, _) = &ctxs[lt];
+            let x = interior_point(scheme, tc, b);
+            let n = tc.n[0] * b[0] + tc.n[1] * b[1] + tc.n[2] * b[2];
+            (x, n)
+        };
+        if !chart::tessellate_chart(&dom, &ring, &sc.ring_p, h, &map, self.target, &mut sc.tess) {
+            chart::fan(sc.ring_p.len(), &mut sc.tess);
+        }
+        let tess = &sc.tess;
+        out.fixups += tess.fixups as u64;
+        if tess.zipped {
+            out.zipped += ch.len() as u64;
+        }
+        out.n_tris += tess.triangles.len() as u64;
+        out.n_points += tess.interior_p.len() as u64;
+        if !keep {
+            return;
+        }
+        let nb = sc.ring_p.len() as u32;
+        let base = out.points.len() as u32;
+        out.points
+            .extend(tess.interior_p.iter().map(|q| q.as_vec3()));
+        let (ring_p, ring_n, ring_id) = (&sc.ring_p, &sc.ring_n, &sc.ring_id);
+        let get = |i: u32| -> (DVec3, DVec3) {
+            if i < nb {
+                (ring_p[i as usize], ring_n[i as usize])
+            } else {
+                let j = (i - nb) as usize;
+                (
+                    tess.interior_p[j],
+                    tess.interior_n.get(j).copied().unwrap_or(DVec3::ZERO),
+                )
+            }
+        };
+        for lt in &tess.triangles {
+            let [(a, na), (b, nb_), (c, nc)] = lt.map(get);
+            let gn = (b - a).cross(c - a);
+            if gn.dot(na + nb_ + nc) < 0.0 {
+                out.folds += 1;
+            }
+            out.tris.push(lt.map(|i| {
+                if i < nb {
+                    ring_id[i as usize]
+                } else {
+                    FLAG | (base + i - nb)
+                }
+            }));
+        }
+    }
+
     fn chunk(
         &self,
+        charts: &Charts,
         range: std::ops::Range<usize>,
         h_of: &(dyn Fn(usize) -> f64 + Sync),
         keep: bool,
         sc: &mut Scratch,
     ) -> ChunkOut {
         let mut out = ChunkOut {
+            internal: false,
             points: Vec::new(),
             tris: Vec::new(),
             n_tris: 0,
@@ -483,7 +683,13 @@ impl Ctx<'_> {
             fixups: 0,
             zipped: 0,
         };
-        for t in range {
+        for c in range {
+            let ch = charts.chart(c);
+            if ch.len() > 1 {
+                self.chart(charts, c, keep, sc, &mut out);
+                continue;
+            }
+            let t = ch[0] as usize;
             self.tessellate(t, h_of(t), sc);
             let tess = &sc.tess;
             out.fixups += tess.fixups as u64;

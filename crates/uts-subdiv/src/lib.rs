@@ -25,6 +25,7 @@
 
 pub mod adaptive;
 pub mod arc;
+pub mod chart;
 pub mod linear;
 pub mod loop_scheme;
 pub mod normals;
@@ -74,6 +75,9 @@ pub struct SubdivOptions {
     pub max_triangles: u64,
     /// Non-manifold edges. Default [`NonManifoldPolicy::Straight`].
     pub non_manifold: NonManifoldPolicy,
+    /// Chart growth ([`chart`]); `max_tris` 1 tessellates every input
+    /// triangle on its own. Default [`chart::ChartLimits::default`].
+    pub charts: chart::ChartLimits,
 }
 
 impl SubdivOptions {
@@ -86,6 +90,7 @@ impl SubdivOptions {
             normals: NormalSource::Auto,
             max_triangles: 200_000_000,
             non_manifold: NonManifoldPolicy::Straight,
+            charts: chart::ChartLimits::default(),
         }
     }
 
@@ -110,6 +115,12 @@ impl SubdivOptions {
     /// With another normal source.
     pub fn with_normals(mut self, n: NormalSource) -> Self {
         self.normals = n;
+        self
+    }
+
+    /// With other chart limits (`max_tris` 1: no charts).
+    pub fn with_chart_limits(mut self, c: chart::ChartLimits) -> Self {
+        self.charts = c;
         self
     }
 
@@ -232,6 +243,7 @@ pub fn subdivide(
             opts.scheme,
             opts.lmax_m,
             opts.max_triangles,
+            opts.charts,
             progress,
         )?
     };
@@ -251,6 +263,8 @@ pub fn subdivide(
         fixup_points: gen.fixup_points,
         zipped_triangles: gen.zipped_triangles,
         cracked_edges: gen.cracked_edges,
+        charts: gen.charts,
+        chart_triangles: gen.chart_triangles,
         normals: prep.stats.clone(),
         seconds: Phases {
             prepare: prepare_s,
@@ -276,6 +290,10 @@ pub struct GenStats {
     pub zipped_triangles: u64,
     /// Edges given two separate curves (plain PN at split normals).
     pub cracked_edges: u64,
+    /// Charts of more than one input triangle.
+    pub charts: u64,
+    /// Input triangles in those charts.
+    pub chart_triangles: u64,
     /// Seconds spent choosing counts and predicting.
     pub plan_s: f64,
     /// Seconds spent generating.

@@ -177,6 +177,10 @@ pub struct SubdivReport {
     pub zipped_triangles: u64,
     /// Edges given two curves (plain PN at split normals: cracks).
     pub cracked_edges: u64,
+    /// Charts of more than one input triangle (tessellated as one polygon).
+    pub charts: u64,
+    /// Input triangles in those charts.
+    pub chart_triangles: u64,
     /// What the normal stage found.
     pub normals: NormalStats,
     /// Seconds per phase.

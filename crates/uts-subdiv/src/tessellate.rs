@@ -296,6 +296,9 @@ pub struct Tess {
     pub interior: Vec<[f64; 3]>,
     /// 3D positions of interior points.
     pub interior_p: Vec<DVec3>,
+    /// Interpolated input normals of interior points (charts only; the
+    /// single-triangle path keeps barycentrics in `interior`).
+    pub interior_n: Vec<DVec3>,
     /// Triangles in local numbering: ring index `< B`, interior `B + i`.
     pub triangles: Vec<[u32; 3]>,
     /// Midpoints inserted by the fix-up.
@@ -305,9 +308,10 @@ pub struct Tess {
 }
 
 impl Tess {
-    fn reset(&mut self) {
+    pub(crate) fn reset(&mut self) {
         self.interior.clear();
         self.interior_p.clear();
+        self.interior_n.clear();
         self.triangles.clear();
         self.fixups = 0;
         self.zipped = false;
@@ -461,6 +465,34 @@ fn refine_sequential(
     cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
     out: &mut Tess,
 ) -> bool {
+    let skip = |i: u32, j: u32| (i.max(j) as usize) < b && same_side(counts, &[i, j]);
+    let mut add = |m: DVec2, out: &mut Tess| {
+        let bc = flat.bary(m);
+        out.interior.push(bc);
+        out.interior_p.push(eval(bc));
+    };
+    let keep = |v: [u32; 3]| !(v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v));
+    refine(b, ring_p, target_m, cdt, &skip, &mut add, &keep, out)
+}
+
+/// The refinement of [`refine_sequential`] for any ring of `b` points
+/// (indices `< b`, 3D positions `ring_p`) and the interior points already
+/// in `out.interior_p` (CDT vertex `b + i`). `skip(i, j)` (with `i < j`)
+/// exempts an edge (a ring segment, or an edge outside the domain); `add`
+/// appends a new point's data to `out` from its 2D position; `keep` says
+/// which faces are output. Returns false when a cap or the count identity
+/// `B + 2 I - 2` fails.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn refine(
+    b: usize,
+    ring_p: &[DVec3],
+    target_m: f64,
+    cdt: &mut ConstrainedDelaunayTriangulation<Point2<f64>>,
+    skip: &dyn Fn(u32, u32) -> bool,
+    add: &mut dyn FnMut(DVec2, &mut Tess),
+    keep: &dyn Fn([u32; 3]) -> bool,
+    out: &mut Tess,
+) -> bool {
     use spade::handles::FixedVertexHandle as V;
     use std::collections::BinaryHeap;
     #[derive(PartialEq)]
@@ -487,7 +519,6 @@ fn refine_sequential(
             out.interior_p[i - b]
         }
     };
-    let skip = |i: u32, j: u32| (i.max(j) as usize) < b && same_side(counts, &[i, j]);
     let mut heap = BinaryHeap::new();
     for e in cdt.undirected_edges() {
         let [x, y] = e.vertices().map(|v| v.fix().index() as u32);
@@ -519,11 +550,12 @@ fn refine_sequential(
             return false;
         };
         if cdt.num_vertices() == before {
+            if std::env::var("UTS_CHART_DEBUG").is_ok() {
+                eprintln!("refine: midpoint of {i}-{j} ({pi:?} {pj:?}) merged; b {b}");
+            }
             return false;
         }
-        let bc = flat.bary(m);
-        out.interior.push(bc);
-        out.interior_p.push(eval(bc));
+        add(m, out);
         out.fixups += 1;
         let v = vh.index() as u32;
         let pv = pos3(v, out);
@@ -538,7 +570,7 @@ fn refine_sequential(
     out.triangles.clear();
     for f in cdt.inner_faces() {
         let v = f.vertices().map(|h| h.fix().index() as u32);
-        if v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v) {
+        if !keep(v) {
             continue;
         }
         out.triangles.push(v);

@@ -1,0 +1,859 @@
+//! Charts: small disks of neighbouring input triangles tessellated as one
+//! polygon, so that the rows of split points and boundary layers that every
+//! input edge costs ([`crate::tessellate`]) are paid only on chart borders.
+//!
+//! **Growth** ([`grow`]) is sequential and greedy over triangle order, so
+//! the charts do not depend on the thread count. A chart starts at the
+//! first triangle not yet in one and takes, breadth first, neighbours
+//! across *smooth* edges (two faces, consistent winding, one curve, the
+//! same corner normals on both sides: creases, split normals, boundary and
+//! non-manifold edges are always chart borders) whose face normal lies
+//! within [`CONE_RAD`] of the seed's, while the chart's area stays at most
+//! [`MAX_AREA`] target lengths squared and it holds at most [`MAX_TRIS`]
+//! triangles. A triangle joins only when the chart stays a disk: it shares
+//! one edge with the chart and its third vertex is not yet in it, or it
+//! shares two edges.
+//!
+//! **Flattening** ([`Domain::new`]): the chart is projected onto the plane
+//! of its area-weighted mean normal, in target-length units. Every
+//! projected triangle must keep its orientation (at least a quarter of its
+//! true area), the boundary must be one loop that does not touch itself,
+//! and the angle sum at each vertex must stay below a full turn (boundary)
+//! or 1.5 turns (inside); otherwise the chart falls back to single
+//! triangles before any point is placed. A locally injective map of a disk
+//! with a simple boundary is injective, so every 2D point of the polygon
+//! lies in exactly one projected triangle (or on an edge between two).
+//!
+//! **Tessellation** ([`tessellate_chart`]): the boundary ring is the
+//! chart's border edges with exactly their canonical split points (so
+//! charts and single triangles meet without T-junctions); inside it a
+//! boundary layer (one point at the apex of the equilateral triangle on
+//! each ring segment) and one equilateral lattice across the whole
+//! polygon; a constrained Delaunay triangulation of them, of which only
+//! the faces inside the polygon are kept; then the refinement of
+//! [`crate::tessellate`] (longest mapped 3D edge first, midpoint insertion)
+//! until every chord is within the target. A 2D point maps to 3D through
+//! the projected triangle that contains it: its barycentrics there, in
+//! that triangle's scheme patch (patches agree on the smooth edges between
+//! them, so the surface is continuous).
+
+use glam::{DVec2, DVec3};
+use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
+
+use crate::adaptive::EdgePlan;
+use crate::normals::Prepared;
+use crate::tessellate::{refine, Tess, INSET, LAYER_GAP, MIN_SEPARATION};
+
+/// Largest angle between a chart triangle's face normal and the seed's.
+pub const CONE_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
+/// Largest chart area, in target lengths squared.
+pub const MAX_AREA: f64 = 400.0;
+/// Most input triangles in one chart.
+pub const MAX_TRIS: usize = 48;
+
+const APEX: f64 = 0.866_025_403_784_438_6;
+
+/// The charts of a mesh: chart `c` is `tris[start[c]..start[c + 1]]`, in
+/// the order they were grown (a chart's first triangle is its seed).
+#[derive(Clone, Debug, Default)]
+pub struct Charts {
+    /// Offsets into `tris`, one more than the chart count.
+    pub start: Vec<u32>,
+    /// Input triangles, chart by chart.
+    pub tris: Vec<u32>,
+    /// For each input edge: both its faces lie in one chart of several
+    /// triangles (it gets no split points of its own).
+    pub interior_edge: Vec<bool>,
+    /// The chart of each input triangle.
+    pub owner: Vec<u32>,
+}
+
+impl Charts {
+    /// Number of charts.
+    pub fn len(&self) -> usize {
+        self.start.len().saturating_sub(1)
+    }
+
+    /// True when there is no chart.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The triangles of chart `c`.
+    pub fn chart(&self, c: usize) -> &[u32] {
+        &self.tris[self.start[c] as usize..self.start[c + 1] as usize]
+    }
+
+    /// One chart per triangle (today's per-triangle tessellation).
+    pub fn singles(triangles: usize, edges: usize) -> Charts {
+        Charts {
+            start: (0..=triangles as u32).collect(),
+            tris: (0..triangles as u32).collect(),
+            interior_edge: vec![false; edges],
+            owner: (0..triangles as u32).collect(),
+        }
+    }
+}
+
+/// Limits of chart growth.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ChartLimits {
+    /// Largest angle of a face normal to the seed's, radians.
+    pub cone_rad: f64,
+    /// Largest chart area, target lengths squared.
+    pub max_area: f64,
+    /// Most triangles per chart.
+    pub max_tris: usize,
+}
+
+impl Default for ChartLimits {
+    fn default() -> Self {
+        let env = |k: &str, d: f64| {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.parse().ok())
+                .unwrap_or(d)
+        };
+        ChartLimits {
+            cone_rad: env("UTS_CHART_CONE", 20.0).to_radians(),
+            max_area: env("UTS_CHART_AREA", MAX_AREA),
+            max_tris: env("UTS_CHART_TRIS", MAX_TRIS as f64) as usize,
+        }
+    }
+}
+
+/// True when edge `e` may lie inside a chart.
+fn smooth_edge(prep: &Prepared, plans: &[EdgePlan], e: usize) -> bool {
+    let edge = &prep.edges.edges[e];
+    let plan = &plans[e];
+    edge.face_count == 2
+        && edge.forward_count == 1
+        && plan.curves == 1
+        && !plan.data.straight
+        && !plan.data.split()
+}
+
+/// The other face of edge `e` from `t` (None on boundary and non-manifold
+/// edges).
+fn across(prep: &Prepared, e: u32, t: u32) -> Option<u32> {
+    let edge = &prep.edges.edges[e as usize];
+    if edge.face_count != 2 {
+        return None;
+    }
+    Some(if edge.faces[0] == t {
+        edge.faces[1]
+    } else {
+        edge.faces[0]
+    })
+}
+
+/// Grows the charts of `prep` (see the module doc); `target_m` is the
+/// target edge length. Charts that fail the flattening checks become
+/// single triangles.
+pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits) -> Charts {
+    use rayon::prelude::*;
+    let tris = &prep.mesh.triangles;
+    let nt = tris.len();
+    let ne = prep.edges.edges.len();
+    if !(lim.max_tris > 1 && target_m > 0.0) {
+        return Charts::singles(nt, ne);
+    }
+    let smooth: Vec<bool> = (0..ne)
+        .into_par_iter()
+        .map(|e| smooth_edge(prep, plans, e))
+        .collect();
+    let fnorm: Vec<DVec3> = tris
+        .par_iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| prep.positions[i as usize]);
+            (b - a).cross(c - a)
+        })
+        .collect();
+    let unit2 = target_m * target_m;
+    let cos_cone = lim.cone_rad.cos();
+    let mut owner = vec![u32::MAX; nt];
+    let mut vstamp = vec![u32::MAX; prep.positions.len()];
+    let mut start: Vec<u32> = Vec::with_capacity(nt / 4 + 2);
+    let mut order: Vec<u32> = Vec::with_capacity(nt);
+    let mut queue = std::collections::VecDeque::new();
+    for seed in 0..nt as u32 {
+        if owner[seed as usize] != u32::MAX {
+            continue;
+        }
+        let c = start.len() as u32;
+        start.push(order.len() as u32);
+        owner[seed as usize] = c;
+        order.push(seed);
+        for v in tris[seed as usize] {
+            vstamp[v as usize] = c;
+        }
+        let fs = fnorm[seed as usize];
+        let area_s = 0.5 * fs.length() / unit2;
+        let ns = fs.normalize_or_zero();
+        if ns == DVec3::ZERO || area_s >= lim.max_area {
+            continue;
+        }
+        let mut area = area_s;
+        let mut count = 1usize;
+        queue.clear();
+        let push_nb = |t: u32, queue: &mut std::collections::VecDeque<u32>, owner: &[u32]| {
+            for e in prep.edges.tri_edges[t as usize] {
+                if smooth[e as usize] {
+                    if let Some(u) = across(prep, e, t) {
+                        if owner[u as usize] == u32::MAX {
+                            queue.push_back(u);
+                        }
+                    }
+                }
+            }
+        };
+        push_nb(seed, &mut queue, &owner);
+        while let Some(u) = queue.pop_front() {
+            if count >= lim.max_tris {
+                break;
+            }
+            let ui = u as usize;
+            if owner[ui] != u32::MAX {
+                continue;
+            }
+            let fu = fnorm[ui];
+            let len = fu.length();
+            if !(len > 0.0) || fu.dot(ns) < cos_cone * len {
+                continue;
+            }
+            let a_u = 0.5 * len / unit2;
+            if area + a_u > lim.max_area {
+                continue;
+            }
+            let te = prep.edges.tri_edges[ui];
+            let mut shared = 0;
+            let mut third = u32::MAX;
+            let mut ok = true;
+            for (k, &e) in te.iter().enumerate() {
+                if across(prep, e, u).is_some_and(|o| owner[o as usize] == c) {
+                    if !smooth[e as usize] {
+                        ok = false;
+                    }
+                    shared += 1;
+                    // The corner opposite side k.
+                    third = tris[ui][(k + 2) % 3];
+                }
+            }
+            let disk = match shared {
+                1 => vstamp[third as usize] != c,
+                2 => true,
+                _ => false,
+            };
+            if !(ok && disk) {
+                continue;
+            }
+            owner[ui] = c;
+            order.push(u);
+            for v in tris[ui] {
+                vstamp[v as usize] = c;
+            }
+            area += a_u;
+            count += 1;
+            push_nb(u, &mut queue, &owner);
+        }
+    }
+    start.push(order.len() as u32);
+    let grown = Charts {
+        start,
+        tris: order,
+        interior_edge: Vec::new(),
+        owner: Vec::new(),
+    };
+    // Flattening checks, in parallel; failed charts become singles.
+    let ok: Vec<bool> = (0..grown.len())
+        .into_par_iter()
+        .map(|c| {
+            let ch = grown.chart(c);
+            ch.len() == 1 || Domain::new(prep, ch, &owner, c as u32, target_m).is_some()
+        })
+        .collect();
+    let mut out = Charts {
+        start: Vec::with_capacity(grown.start.len()),
+        tris: Vec::with_capacity(nt),
+        interior_edge: vec![false; ne],
+        owner: vec![0; nt],
+    };
+    for (c, &good) in ok.iter().enumerate() {
+        let ch = grown.chart(c);
+        if good {
+            let id = out.start.len() as u32;
+            out.start.push(out.tris.len() as u32);
+            out.tris.extend_from_slice(ch);
+            for &t in ch {
+                out.owner[t as usize] = id;
+            }
+        } else {
+            for &t in ch {
+                out.owner[t as usize] = out.start.len() as u32;
+                out.start.push(out.tris.len() as u32);
+                out.tris.push(t);
+            }
+        }
+        if good && ch.len() > 1 {
+            for &t in ch {
+                for e in prep.edges.tri_edges[t as usize] {
+                    if across(prep, e, t).is_some_and(|o| owner[o as usize] == c as u32) {
+                        out.interior_edge[e as usize] = true;
+                    }
+                }
+            }
+        }
+    }
+    out.start.push(out.tris.len() as u32);
+    out
+}
+
+/// One side of a chart's boundary loop: side `k` of chart triangle `lt`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Side {
+    /// Index of the triangle within the chart.
+    pub lt: u32,
+    /// Its side (corner `k` to corner `k + 1`).
+    pub k: u8,
+}
+
+/// A chart laid flat: its triangles' projected corners and its boundary
+/// loop (counter-clockwise).
+#[derive(Clone, Debug)]
+pub struct Domain {
+    /// Projected corners of each chart triangle, target-length units.
+    pub q: Vec<[DVec2; 3]>,
+    /// The boundary loop, in order.
+    pub sides: Vec<Side>,
+}
+
+/// True when closed segments `ab` and `cd` meet.
+fn segments_meet(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> bool {
+    let o = |p: DVec2, q: DVec2, r: DVec2| (q - p).perp_dot(r - p);
+    let (d1, d2, d3, d4) = (o(c, d, a), o(c, d, b), o(a, b, c), o(a, b, d));
+    if ((d1 > 0.0 && d2 < 0.0) || (d1 < 0.0 && d2 > 0.0))
+        && ((d3 > 0.0 && d4 < 0.0) || (d3 < 0.0 && d4 > 0.0))
+    {
+        return true;
+    }
+    let on = |p: DVec2, q: DVec2, r: DVec2, s: f64| {
+        s == 0.0
+            && r.x >= p.x.min(q.x)
+            && r.x <= p.x.max(q.x)
+            && r.y >= p.y.min(q.y)
+            && r.y <= p.y.max(q.y)
+    };
+    on(c, d, a, d1) || on(c, d, b, d2) || on(a, b, c, d3) || on(a, b, d, d4)
+}
+
+/// Distance from `p` to segment `ab`.
+#[inline]
+fn segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let l2 = ab.length_squared();
+    let t = if l2 > 0.0 {
+        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + ab * t)
+}
+
+impl Domain {
+    /// Lays chart `c` (triangles `tris`, `owner` giving each triangle's
+    /// chart) flat in units of `unit_m`; None when a check of the module
+    /// doc fails.
+    pub fn new(
+        prep: &Prepared,
+        tris: &[u32],
+        owner: &[u32],
+        c: u32,
+        unit_m: f64,
+    ) -> Option<Domain> {
+        let mesh = &prep.mesh.triangles;
+        let pos = |v: u32| prep.positions[v as usize];
+        let mut nsum = DVec3::ZERO;
+        for &t in tris {
+            let [a, b, c] = mesh[t as usize].map(pos);
+            nsum += (b - a).cross(c - a);
+        }
+        let n = nsum.normalize_or_zero();
+        if n == DVec3::ZERO {
+            return None;
+        }
+        let (mut ux, mut uy) = n.any_orthonormal_pair();
+        if ux.cross(uy).dot(n) < 0.0 {
+            std::mem::swap(&mut ux, &mut uy);
+        }
+        let o = pos(mesh[tris[0] as usize][0]);
+        let flat = |p: DVec3| {
+            let d = p - o;
+            DVec2::new(d.dot(ux) / unit_m, d.dot(uy) / unit_m)
+        };
+        let mut q = Vec::with_capacity(tris.len());
+        for &t in tris {
+            let p = mesh[t as usize].map(pos);
+            let f = p.map(flat);
+            let a2 = (f[1] - f[0]).perp_dot(f[2] - f[0]);
+            let true2 = (p[1] - p[0]).cross(p[2] - p[0]).length() / (unit_m * unit_m);
+            if !(a2 > 0.25 * true2 && true2 > 0.0) {
+                return None;
+            }
+            q.push(f);
+        }
+        // Boundary half-edges (from vertex, to vertex, side).
+        let mut half: Vec<(u32, u32, Side)> = Vec::new();
+        for (lt, &t) in tris.iter().enumerate() {
+            let tri = mesh[t as usize];
+            for (k, &e) in prep.edges.tri_edges[t as usize].iter().enumerate() {
+                if across(prep, e, t).is_some_and(|u| owner[u as usize] == c) {
+                    continue;
+                }
+                half.push((
+                    tri[k],
+                    tri[(k + 1) % 3],
+                    Side {
+                        lt: lt as u32,
+                        k: k as u8,
+                    },
+                ));
+            }
+        }
+        half.sort_unstable_by_key(|h| h.0);
+        if half.windows(2).any(|w| w[0].0 == w[1].0) {
+            return None;
+        }
+        let mut sides = Vec::with_capacity(half.len());
+        let mut corners = Vec::with_capacity(half.len());
+        let first = half.iter().position(|h| h.2.lt == 0).unwrap_or(0);
+        let mut at = first;
+        for _ in 0..half.len() {
+            let (from, to, s) = half[at];
+            sides.push(s);
+            corners.push(q[s.lt as usize][s.k as usize]);
+            match half.binary_search_by_key(&to, |h| h.0) {
+                Ok(next) => at = next,
+                Err(_) => return None,
+            }
+            if at == first {
+                break;
+            }
+            let _ = from;
+        }
+        if at != first || sides.len() != half.len() || sides.len() < 3 {
+            return None;
+        }
+        // A simple boundary: no two non-adjacent sides meet, no spike.
+        let m = corners.len();
+        for i in 0..m {
+            let (a, b) = (corners[i], corners[(i + 1) % m]);
+            let c0 = corners[(i + m - 1) % m];
+            let (din, dout) = (a - c0, b - a);
+            if din.perp_dot(dout) == 0.0 && din.dot(dout) < 0.0 {
+                return None;
+            }
+            for j in i + 2..m {
+                if i == 0 && j == m - 1 {
+                    continue;
+                }
+                if segments_meet(a, b, corners[j], corners[(j + 1) % m]) {
+                    return None;
+                }
+            }
+        }
+        // Angle sums below a full turn on the boundary, 1.5 turns inside.
+        let mut ang: Vec<(u32, f64)> = Vec::with_capacity(3 * tris.len());
+        for (lt, &t) in tris.iter().enumerate() {
+            let f = q[lt];
+            for k in 0..3 {
+                let (a, b) = (f[(k + 1) % 3] - f[k], f[(k + 2) % 3] - f[k]);
+                ang.push((mesh[t as usize][k], a.angle_to(b).abs()));
+            }
+        }
+        ang.sort_unstable_by_key(|a| a.0);
+        let tau = std::f64::consts::TAU;
+        let mut i = 0;
+        while i < ang.len() {
+            let v = ang[i].0;
+            let mut s = 0.0;
+            while i < ang.len() && ang[i].0 == v {
+                s += ang[i].1;
+                i += 1;
+            }
+            let on_boundary = half.binary_search_by_key(&v, |h| h.0).is_ok();
+            if (on_boundary && s >= tau - 1e-9) || s >= 1.5 * tau {
+                return None;
+            }
+        }
+        Some(Domain { q, sides })
+    }
+
+    /// The chart triangle whose projection contains `p` (or, outside all,
+    /// comes nearest in barycentric terms): its index, clamped
+    /// barycentrics, and the least raw barycentric (negative outside).
+    pub fn locate(&self, p: DVec2) -> (usize, [f64; 3], f64) {
+        let mut best = (0usize, [1.0, 0.0, 0.0], f64::NEG_INFINITY);
+        for (lt, f) in self.q.iter().enumerate() {
+            let [a, b, c] = *f;
+            let d = (b - a).perp_dot(c - a);
+            let b1 = (p - a).perp_dot(c - a) / d;
+            let b2 = (b - a).perp_dot(p - a) / d;
+            let bc = [1.0 - b1 - b2, b1, b2];
+            let m = bc[0].min(bc[1]).min(bc[2]);
+            if m > best.2 {
+                best = (lt, bc, m);
+                if m >= 0.0 {
+                    break;
+                }
+            }
+        }
+        let (lt, bc, m) = best;
+        let c = bc.map(|x| x.max(0.0));
+        let s = c[0] + c[1] + c[2];
+        let c = if s > 0.0 {
+            c.map(|x| x / s)
+        } else {
+            [1.0, 0.0, 0.0]
+        };
+        (lt, c, m)
+    }
+}
+
+/// The ring of a chart in 2D: `side_start[s]` is the ring index of side
+/// `s`'s first corner (one more entry, the ring length, at the end).
+pub struct Ring2 {
+    /// Ring points, in order.
+    pub p: Vec<DVec2>,
+    /// First ring index of each side, then the ring length.
+    pub side_start: Vec<u32>,
+}
+
+impl Ring2 {
+    /// The ring of `dom` for the split counts of its sides.
+    pub fn new(dom: &Domain, counts: &[u32]) -> Ring2 {
+        let mut p = Vec::with_capacity(counts.iter().sum::<u32>() as usize);
+        let mut side_start = Vec::with_capacity(counts.len() + 1);
+        for (s, &n) in dom.sides.iter().zip(counts) {
+            side_start.push(p.len() as u32);
+            let f = dom.q[s.lt as usize];
+            let (a, b) = (f[s.k as usize], f[(s.k as usize + 1) % 3]);
+            for i in 0..n {
+                p.push(a + (b - a) * (i as f64 / n as f64));
+            }
+        }
+        side_start.push(p.len() as u32);
+        // A corner between two (nearly) collinear sides is moved inwards
+        // by a hair, so that it is a clear reflex corner: otherwise the
+        // chord past it may be taken as inside, and its midpoint falls on
+        // the corner itself.
+        let nr = p.len();
+        for &r in &side_start[..side_start.len() - 1] {
+            let r = r as usize;
+            let (a, c, b) = (p[(r + nr - 1) % nr], p[r], p[(r + 1) % nr]);
+            let (din, dout) = (c - a, b - c);
+            let l = din.length() * dout.length();
+            if din.perp_dot(dout).abs() <= 1e-6 * l && din.dot(dout) > 0.0 {
+                let d = (din.normalize_or_zero() + dout.normalize_or_zero()).normalize_or_zero();
+                let m = din.length().min(dout.length());
+                p[r] = c + DVec2::new(-d.y, d.x) * (1e-5 * m);
+            }
+        }
+        Ring2 { p, side_start }
+    }
+
+    fn len(&self) -> usize {
+        self.p.len()
+    }
+
+    /// The side ring index `r` starts or lies on (a corner also ends the
+    /// side before).
+    fn side_of(&self, r: u32) -> usize {
+        self.side_start.partition_point(|&s| s <= r) - 1
+    }
+
+    /// True when ring indices `i < j` lie on one side.
+    fn same_side(&self, i: u32, j: u32) -> bool {
+        let (si, sj) = (self.side_of(i), self.side_of(j));
+        let last = self.side_start.len() - 2;
+        si == sj || (j == self.side_start[sj] && sj == si + 1) || (i == 0 && sj == last)
+    }
+
+    /// True when the chord from ring point `i` to ring point `j` (not a
+    /// ring segment) runs into the polygon at `i`.
+    fn chord_inside(&self, i: u32, j: u32) -> bool {
+        let b = self.len();
+        let i = i as usize;
+        let cur = self.p[i];
+        let din = cur - self.p[(i + b - 1) % b];
+        let dout = self.p[(i + 1) % b] - cur;
+        let w = self.p[j as usize] - cur;
+        let (l, r) = (dout.perp_dot(w) > 0.0, din.perp_dot(w) > 0.0);
+        if din.perp_dot(dout) >= 0.0 {
+            l && r
+        } else {
+            l || r
+        }
+    }
+
+    /// True when a CDT face of ring points only lies inside the polygon and
+    /// is not a sliver along one side.
+    fn face_inside(&self, v: [u32; 3]) -> bool {
+        let b = self.len() as u32;
+        let consecutive = |x: u32, y: u32| (x + 1) % b == y || (y + 1) % b == x;
+        for k in 0..3 {
+            let (x, y) = (v[k], v[(k + 1) % 3]);
+            if !consecutive(x, y) {
+                if self.same_side(x.min(y), x.max(y)) {
+                    return false;
+                }
+                return self.chord_inside(x, y);
+            }
+        }
+        false
+    }
+}
+
+/// Calls `f` with the interior points of a chart polygon (ring `ring`,
+/// lattice spacing `h`, `inside` true strictly inside the chart): the
+/// boundary layer (one point per ring segment at the apex of the
+/// equilateral triangle standing on it, dropped near other sides and where
+/// layers meet), then an equilateral lattice (rows along the longest side)
+/// kept clear of every side and of the layer points.
+pub fn interior_points(
+    ring: &Ring2,
+    h: f64,
+    inside: &dyn Fn(DVec2) -> bool,
+    mut f: impl FnMut(DVec2),
+) {
+    let ns = ring.side_start.len() - 1;
+    let b = ring.len();
+    if !(h > 0.0) || ns < 3 {
+        return;
+    }
+    struct S {
+        a: DVec2,
+        b: DVec2,
+        dir: DVec2,
+        nu: DVec2,
+        sp: f64,
+        n: u32,
+        off: f64,
+    }
+    let sides: Vec<S> = (0..ns)
+        .map(|s| {
+            let (i0, i1) = (ring.side_start[s] as usize, ring.side_start[s + 1] as usize);
+            let (a, c) = (ring.p[i0], ring.p[i1 % b]);
+            let e = c - a;
+            let l = e.length();
+            let dir = if l > 0.0 { e / l } else { DVec2::X };
+            let n = (i1 - i0) as u32;
+            let sp = l / n.max(1) as f64;
+            S {
+                a,
+                b: c,
+                dir,
+                nu: DVec2::new(-dir.y, dir.x),
+                sp,
+                n,
+                off: APEX * sp.min(h),
+            }
+        })
+        .collect();
+    let min_sep = MIN_SEPARATION * h;
+    let min_sep2 = min_sep * min_sep;
+    let mut layer: Vec<DVec2> = Vec::with_capacity(b);
+    let mut near_corner: Vec<DVec2> = Vec::new();
+    for (k, s) in sides.iter().enumerate() {
+        for i in 0..s.n {
+            let p = s.a + s.dir * (s.sp * (i as f64 + 0.5)) + s.nu * s.off;
+            let others = sides
+                .iter()
+                .enumerate()
+                .filter(|&(j, _)| j != k)
+                .map(|(_, o)| segment_distance(p, o.a, o.b))
+                .fold(f64::INFINITY, f64::min);
+            let mut keep = others >= LAYER_GAP * s.off && inside(p);
+            if keep && others < 2.0 * h {
+                if near_corner.iter().any(|c| c.distance_squared(p) < min_sep2) {
+                    keep = false;
+                } else {
+                    near_corner.push(p);
+                }
+            }
+            if keep {
+                layer.push(p);
+                f(p);
+            }
+        }
+    }
+    // The lattice, rows parallel to the longest side.
+    let kl = (0..ns)
+        .max_by(|&i, &j| {
+            (sides[i].sp * sides[i].n as f64).total_cmp(&(sides[j].sp * sides[j].n as f64))
+        })
+        .unwrap_or(0);
+    let (o, u, v) = (sides[kl].a, sides[kl].dir, sides[kl].nu);
+    let base = sides[kl].sp * sides[kl].n as f64;
+    let (mut x0, mut x1, mut y0, mut y1) = (
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+        f64::INFINITY,
+        f64::NEG_INFINITY,
+    );
+    for p in &ring.p {
+        let d = *p - o;
+        let (x, y) = (d.dot(u), d.dot(v));
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let dy = APEX * h;
+    let yf = sides[kl].off + INSET * h;
+    let xs = 0.5 * (base - (base / h).floor() * h);
+    let j0 = ((y0 - yf) / dy).floor() as i64;
+    let j1 = ((y1 - yf) / dy).ceil() as i64;
+    let clear: Vec<f64> = sides.iter().map(|s| s.off + INSET * h).collect();
+    for j in j0..=j1 {
+        let y = yf + j as f64 * dy;
+        let shift = xs + if j.rem_euclid(2) == 1 { 0.5 * h } else { 0.0 };
+        let i0 = ((x0 - shift) / h).floor() as i64;
+        let i1 = ((x1 - shift) / h).ceil() as i64;
+        'pt: for i in i0..=i1 {
+            let p = o + u * (shift + i as f64 * h) + v * y;
+            let mut near = false;
+            for (s, c) in sides.iter().zip(&clear) {
+                let d = segment_distance(p, s.a, s.b);
+                if d < *c {
+                    continue 'pt;
+                }
+                near |= d < c + h;
+            }
+            if near && layer.iter().any(|l| l.distance_squared(p) < min_sep2) {
+                continue;
+            }
+            if !inside(p) {
+                continue;
+            }
+            f(p);
+        }
+    }
+}
+
+/// Tessellates a chart (see the module doc) into `out`: ring `ring` (2D)
+/// with 3D points `ring_p`, lattice spacing `h`; `map(p)` gives a 2D
+/// point's 3D position and interpolated input normal. Returns false when
+/// the triangulation or the refinement fails (the caller then falls back).
+pub fn tessellate_chart(
+    dom: &Domain,
+    ring: &Ring2,
+    ring_p: &[DVec3],
+    h: f64,
+    map: &dyn Fn(DVec2) -> (DVec3, DVec3),
+    target_m: f64,
+    out: &mut Tess,
+) -> bool {
+    out.reset();
+    let b = ring.len();
+    let mut pts: Vec<Point2<f64>> = Vec::with_capacity(2 * b + 16);
+    pts.extend(ring.p.iter().map(|p| Point2::new(p.x, p.y)));
+    let inside = |p: DVec2| dom.locate(p).2 > 1e-9;
+    interior_points(ring, h, &inside, |p| {
+        pts.push(Point2::new(p.x, p.y));
+        let (x, n) = map(p);
+        out.interior_p.push(x);
+        out.interior_n.push(n);
+    });
+    let n0 = pts.len();
+    let cons: Vec<[usize; 2]> = (0..b).map(|r| [r, (r + 1) % b]).collect();
+    let mut conflict = false;
+    let Ok(mut cdt) =
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, cons, |_| {
+            conflict = true
+        })
+    else {
+        return false;
+    };
+    if conflict || cdt.num_vertices() != n0 {
+        if std::env::var("UTS_CHART_DEBUG").is_ok() {
+            eprintln!(
+                "chart cdt: conflict {conflict} verts {} of {n0}, ring {b}",
+                cdt.num_vertices()
+            );
+        }
+        return false;
+    }
+    let bu = b as u32;
+    let skip = |i: u32, j: u32| j < bu && (ring.same_side(i, j) || !ring.chord_inside(i, j));
+    let mut add = |m: DVec2, out: &mut Tess| {
+        let (x, n) = map(m);
+        out.interior_p.push(x);
+        out.interior_n.push(n);
+    };
+    let keep = |v: [u32; 3]| v.iter().any(|&i| i >= bu) || ring.face_inside(v);
+    let ok = refine(b, ring_p, target_m, &mut cdt, &skip, &mut add, &keep, out);
+    if !ok && std::env::var("UTS_CHART_DEBUG").is_ok() {
+        eprintln!(
+            "chart refine failed: ring {b}, interior {}, faces {}, fixups {}, tris {}",
+            out.interior_p.len(),
+            out.triangles.len(),
+            out.fixups,
+            dom.q.len()
+        );
+    }
+    ok
+}
+
+/// The fallback of a chart whose triangulation failed: a fan of the ring
+/// from ring point 0 (`B - 2` triangles; conforming, but its edges are not
+/// bounded).
+pub fn fan(b: usize, out: &mut Tess) {
+    out.reset();
+    out.zipped = true;
+    for r in 1..b.saturating_sub(1) as u32 {
+        out.triangles.push([0, r, r + 1]);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn segments_meet_detects_crossing_and_touching() {
+        let p = |x: f64, y: f64| DVec2::new(x, y);
+        assert!(segments_meet(p(0., 0.), p(2., 2.), p(0., 2.), p(2., 0.)));
+        assert!(segments_meet(p(0., 0.), p(2., 0.), p(1., 0.), p(1., 3.)));
+        assert!(!segments_meet(p(0., 0.), p(1., 0.), p(2., 0.), p(3., 1.)));
+    }
+
+    #[test]
+    fn ring_sides_and_chords_of_a_square() {
+        // Two triangles of a unit square (4 x 4 target lengths), counts 4.
+        let dom = Domain {
+            q: vec![
+                [DVec2::ZERO, DVec2::new(4.0, 0.0), DVec2::new(4.0, 4.0)],
+                [DVec2::ZERO, DVec2::new(4.0, 4.0), DVec2::new(0.0, 4.0)],
+            ],
+            sides: vec![
+                Side { lt: 0, k: 0 },
+                Side { lt: 0, k: 1 },
+                Side { lt: 1, k: 1 },
+                Side { lt: 1, k: 2 },
+            ],
+        };
+        let ring = Ring2::new(&dom, &[4, 4, 4, 4]);
+        assert_eq!(ring.len(), 16);
+        assert!(ring.same_side(0, 4));
+        assert!(ring.same_side(0, 15));
+        assert!(!ring.same_side(3, 5));
+        assert!(ring.chord_inside(2, 6));
+        assert!(ring.chord_inside(6, 2));
+        let mut n = 0;
+        interior_points(&ring, 0.99, &|p| dom.locate(p).2 > 1e-9, |p| {
+            assert!(p.x > 0.0 && p.x < 4.0 && p.y > 0.0 && p.y < 4.0);
+            n += 1;
+        });
+        assert!(n > 4, "{n}");
+    }
+}
