@@ -63,6 +63,40 @@ fn procedural_torus_closed_in_closed_out_and_deterministic() {
 }
 
 #[test]
+fn charted_model_is_deterministic_across_runs_and_threads() {
+    // The bunny's small triangles are tessellated in charts (several input
+    // triangles as one polygon); its bytes must not depend on the run or
+    // the thread count.
+    let Some(data) = test_data("charted_model_is_deterministic_across_runs_and_threads") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let input = data.join("stanford-bunny.obj");
+    let mut outs = Vec::new();
+    for (i, threads) in ["1", "2", "2"].iter().enumerate() {
+        let out = dir.path().join(format!("b{i}.ply"));
+        let o = std::process::Command::new(support::uts_bin())
+            .env("RAYON_NUM_THREADS", threads)
+            .args([
+                "subdivide",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+                "--lmax",
+                "0.001",
+                "--json",
+            ])
+            .output()
+            .unwrap();
+        assert_eq!(code(&o), 0, "{}", stderr(&o));
+        let j = json(&o);
+        assert!(j["charts"].as_u64().unwrap() > 100, "{}", j["charts"]);
+        outs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outs[0] == outs[1] && outs[1] == outs[2]);
+}
+
+#[test]
 fn over_the_triangle_limit_is_refused_up_front() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("ico.obj");

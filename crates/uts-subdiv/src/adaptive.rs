@@ -24,8 +24,14 @@
 //!    gives bitwise the same values), then each chunk's points and
 //!    triangles, each chunk freed once copied.
 //!
-//! Vertex order of the output: the welded input vertices, then edge points
-//! by edge (sorted by endpoints), then interior points by triangle.
+//! Charts ([`crate::chart`]) are grown first: groups of smooth neighbouring
+//! triangles tessellated as one polygon, whose inner edges get no points
+//! and whose inner vertices are not output.
+//!
+//! Vertex order of the output: the welded input vertices (less those inside
+//! charts), then edge points by edge (sorted by endpoints; none on edges
+//! inside charts), then interior points by chart (a single triangle is a
+//! chart of one), charts in order of their first triangle.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -55,11 +61,12 @@ pub fn target_length_m(lmax_m: f64, max_abs_coord_m: f64) -> f64 {
     lmax_m * (1.0 - 1e-6) - 4.0 * max_abs_coord_m * f32::EPSILON as f64
 }
 
-/// Per-edge plan: data, split count, stretch of the curve.
+/// Per-edge plan: split count, stretch of the curve. (What the schemes
+/// see of the edge, [`EdgeData`], is recomputed where needed by
+/// [`edge_data`]: bitwise the same each time, and not held for every edge
+/// at once.)
 #[derive(Clone, Debug)]
 pub struct EdgePlan {
-    /// What the schemes see of the edge.
-    pub data: EdgeData,
     /// Split count (pieces).
     pub count: u32,
     /// Longest piece chord over the flat piece length (>= 1 on curves).
@@ -69,7 +76,7 @@ pub struct EdgePlan {
 }
 
 /// Chooses the split count of one edge.
-pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
+pub fn plan_edge(scheme: Scheme, data: &EdgeData, target_m: f64) -> EdgePlan {
     let chord = data.p[0].distance(data.p[1]);
     let curves = if scheme.cracks_at_split_normals() && data.split() {
         2
@@ -86,7 +93,7 @@ pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
                 let q = if i == n {
                     data.p[1]
                 } else {
-                    edge_point(scheme, &data, side, i as f64 / n as f64)
+                    edge_point(scheme, data, side, i as f64 / n as f64)
                 };
                 longest = longest.max(prev.distance(q));
                 prev = q;
@@ -105,7 +112,6 @@ pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
         1.0
     };
     EdgePlan {
-        data,
         count: n,
         stretch,
         curves,
@@ -136,7 +142,7 @@ pub fn run(
     }
     let plans: Vec<EdgePlan> = (0..prep.edges.edges.len())
         .into_par_iter()
-        .map(|e| plan_edge(scheme, edge_data(prep, e), target))
+        .map(|e| plan_edge(scheme, &edge_data(prep, e), target))
         .collect();
     let tris = &prep.mesh.triangles;
     // A rigorous lower bound first, in O(T): no triangle with every edge at
@@ -175,7 +181,11 @@ pub fn run(
             (plans[e].count as u64 - 1) * plans[e].curves as u64
         }
     };
-    let nv0 = prep.positions.len() as u64;
+    // Input vertices inside a chart (every edge at them inside it) are
+    // not output: the chart's lattice replaces them. The rest keep their
+    // order.
+    let vmap = kept_vertices(prep, &charts);
+    let nv0 = vmap.iter().filter(|&&v| v != u32::MAX).count() as u64;
     let mut offsets = Vec::with_capacity(plans.len());
     let mut acc = nv0;
     for e in 0..plans.len() {
@@ -191,6 +201,7 @@ pub fn run(
         prep,
         plans: &plans,
         offsets: &offsets,
+        vmap: &vmap,
         edge_pts: &[],
         scheme,
         target,
@@ -215,21 +226,30 @@ pub fn run(
         slices
             .into_par_iter()
             .zip(plans.par_iter())
-            .for_each(|(s, p)| {
+            .enumerate()
+            .for_each(|(e, (s, p))| {
                 if s.is_empty() {
                     return;
                 }
+                let data = edge_data(prep, e);
                 let n = p.count;
                 for side in 0..p.curves as usize {
                     for i in 1..n {
                         s[side * (n as usize - 1) + i as usize - 1] =
-                            edge_point(scheme, &p.data, side, i as f64 / n as f64).as_vec3();
+                            edge_point(scheme, &data, side, i as f64 / n as f64).as_vec3();
                     }
                 }
             });
     }
     let mut positions: Vec<Vec3> = Vec::with_capacity(acc as usize + cap_t / 2);
-    positions.extend_from_slice(&prep.mesh.positions);
+    positions.extend(
+        prep.mesh
+            .positions
+            .iter()
+            .zip(&vmap)
+            .filter(|(_, &m)| m != u32::MAX)
+            .map(|(p, _)| *p),
+    );
     positions.extend_from_slice(&edge_pts);
     let ctx = Ctx {
         edge_pts: &edge_pts,
@@ -330,6 +350,31 @@ pub fn run(
     Ok((Mesh::new(positions, triangles), stats))
 }
 
+/// The output index of every input vertex, `u32::MAX` for those whose
+/// edges all lie inside charts (vertices on no edge are kept).
+fn kept_vertices(prep: &Prepared, charts: &Charts) -> Vec<u32> {
+    let nv = prep.positions.len();
+    let mut on_edge = vec![false; nv];
+    let mut on_border = vec![false; nv];
+    for (e, edge) in prep.edges.edges.iter().enumerate() {
+        for v in edge.v {
+            on_edge[v as usize] = true;
+            on_border[v as usize] |= !charts.interior_edge[e];
+        }
+    }
+    let mut next = 0u32;
+    (0..nv)
+        .map(|v| {
+            if on_edge[v] && !on_border[v] {
+                u32::MAX
+            } else {
+                next += 1;
+                next - 1
+            }
+        })
+        .collect()
+}
+
 /// One chunk's output: interior points and triangles (interior points
 /// flagged with [`FLAG`], numbered within the chunk).
 struct ChunkOut {
@@ -419,12 +464,6 @@ pub fn interior_stretch(
     }
 }
 
-/// Experiment switch: measure the chart lattice's stretch against the
-/// projected triangles (true) or their own shape (false).
-fn chart_tilt() -> bool {
-    std::env::var("UTS_CHART_TILT").map_or(true, |v| v != "0")
-}
-
 #[derive(Clone, Copy)]
 struct Ctx<'a> {
     prep: &'a Prepared,
@@ -436,7 +475,9 @@ struct Ctx<'a> {
     edge_pts: &'a [Vec3],
     scheme: Scheme,
     target: f64,
-    /// Input vertex count (the first edge point's output index).
+    /// Output index of each input vertex (`u32::MAX`: inside a chart).
+    vmap: &'a [u32],
+    /// Output input-vertex count (the first edge point's output index).
     nv0: u64,
 }
 
@@ -447,29 +488,9 @@ impl Ctx<'_> {
         let prep = self.prep;
         let tri = prep.mesh.triangles[t];
         let te = prep.edges.tri_edges[t];
-        let p = tri.map(|i| prep.positions[i as usize]);
-        let n = prep.corner_normals[t];
-        let mut reversed = [false; 3];
-        let mut side = [0usize; 3];
-        let mut counts = [0u32; 3];
-        for k in 0..3 {
-            let e = &prep.edges.edges[te[k] as usize];
-            reversed[k] = tri[k] != e.v[0];
-            let plan = &self.plans[te[k] as usize];
-            side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
-                1
-            } else {
-                0
-            };
-            counts[k] = plan.count;
-        }
-        let ctx = TriCtx {
-            p,
-            n,
-            edges: te.map(|e| &self.plans[e as usize].data),
-            reversed,
-            side,
-        };
+        let ed = te.map(|e| edge_data(prep, e as usize));
+        let (ctx, counts) = self.tri_ctx(t, &ed);
+        let (p, reversed, side) = (ctx.p, ctx.reversed, ctx.side);
         sc.ring_p.clear();
         sc.ring_id.clear();
         sc.ring_b.clear();
@@ -480,7 +501,7 @@ impl Ctx<'_> {
             let mut bc = [0.0; 3];
             bc[k] = 1.0;
             sc.ring_b.push(bc);
-            sc.ring_id.push(tri[k]);
+            sc.ring_id.push(self.vmap[tri[k] as usize]);
             for i in 1..cnt {
                 let ic = if reversed[k] { cnt - i } else { i };
                 // The stored (f32) edge point: both triangles of the edge
@@ -515,7 +536,7 @@ impl Ctx<'_> {
     }
 
     /// The scheme's view of input triangle `t` and its three edge counts.
-    fn tri_ctx(&self, t: usize) -> (TriCtx<'_>, [u32; 3]) {
+    fn tri_ctx<'b>(&self, t: usize, ed: &'b [EdgeData; 3]) -> (TriCtx<'b>, [u32; 3]) {
         let prep = self.prep;
         let tri = prep.mesh.triangles[t];
         let te = prep.edges.tri_edges[t];
@@ -536,7 +557,7 @@ impl Ctx<'_> {
         let ctx = TriCtx {
             p: tri.map(|i| prep.positions[i as usize]),
             n: prep.corner_normals[t],
-            edges: te.map(|e| &self.plans[e as usize].data),
+            edges: [&ed[0], &ed[1], &ed[2]],
             reversed,
             side,
         };
@@ -551,8 +572,15 @@ impl Ctx<'_> {
             out.internal = true;
             return;
         };
-        let ctxs: Vec<(TriCtx<'_>, [u32; 3])> =
-            ch.iter().map(|&t| self.tri_ctx(t as usize)).collect();
+        let eds: Vec<[EdgeData; 3]> = ch
+            .iter()
+            .map(|&t| prep.edges.tri_edges[t as usize].map(|e| edge_data(prep, e as usize)))
+            .collect();
+        let ctxs: Vec<(TriCtx<'_>, [u32; 3])> = ch
+            .iter()
+            .zip(&eds)
+            .map(|(&t, ed)| self.tri_ctx(t as usize, ed))
+            .collect();
         // The ring: each border side's corner, then its stored edge points.
         sc.ring_p.clear();
         sc.ring_id.clear();
@@ -566,7 +594,8 @@ impl Ctx<'_> {
             let cnt = cn[k];
             counts.push(cnt);
             sc.ring_p.push(tc.p[k]);
-            sc.ring_id.push(prep.mesh.triangles[t][k]);
+            sc.ring_id
+                .push(self.vmap[prep.mesh.triangles[t][k] as usize]);
             sc.ring_n.push(tc.n[k]);
             for i in 1..cnt {
                 let ic = if tc.reversed[k] { cnt - i } else { i };
@@ -581,20 +610,19 @@ impl Ctx<'_> {
         let ring = Ring2::new(&dom, &counts);
         let scheme = self.scheme;
         // Lattice spacing: the largest stretch of any triangle's edges or
-        // interior, measured against its projected shape.
+        // interior, measured against its projected shape: the tilt of a
+        // triangle to the chart's plane shrinks the spacing too. Measured,
+        // this costs fewer points than leaving the stretched lattice edges
+        // to the refinement, and the largest stretch fewer than the
+        // area-weighted mean (docs/subdivision.md).
         let mut stretch = 1.0f64;
-        let (mut s_sum, mut w_sum) = (0.0f64, 0.0f64);
         for (lt, (tc, cn)) in ctxs.iter().enumerate() {
             let t = ch[lt] as usize;
             let mut st = 1.0f64;
             for e in prep.edges.tri_edges[t] {
                 st = st.max(self.plans[e as usize].stretch);
             }
-            let flat = if chart_tilt() {
-                Flat { q: dom.q[lt] }
-            } else {
-                Flat::new(&tc.p, self.target)
-            };
+            let flat = Flat { q: dom.q[lt] };
             let eval = |b: [f64; 3]| interior_point(scheme, tc, b);
             st = st.max(interior_stretch(
                 &flat,
@@ -604,13 +632,6 @@ impl Ctx<'_> {
                 &mut sc.probe,
             ));
             stretch = stretch.max(st);
-            let w = Flat { q: dom.q[lt] }.area2();
-            s_sum += st * w;
-            w_sum += w;
-        }
-        let mode = std::env::var("UTS_CHART_H").unwrap_or_default();
-        if mode == "mean" && w_sum > 0.0 {
-            stretch = s_sum / w_sum;
         }
         let h = LATTICE_SPACING / stretch;
         let map = |p: glam::DVec2| -> (DVec3, DVec3) {
@@ -751,7 +772,7 @@ mod tests {
     fn straight_edge_count_is_the_ceiling() {
         let p = prepare(&procedural::grid(1, 1, 1.0), NormalSource::Auto, 1.0);
         let d = edge_data(&p, 0);
-        let plan = plan_edge(Scheme::Linear, d, 0.3);
+        let plan = plan_edge(Scheme::Linear, &d, 0.3);
         assert_eq!(plan.count, 4);
         assert_eq!(plan.stretch, 1.0);
     }

@@ -19,8 +19,9 @@
 //! projected triangle must keep its orientation (at least a quarter of its
 //! true area), the boundary must be one loop that does not touch itself,
 //! and the angle sum at each vertex must stay below a full turn (boundary)
-//! or 1.5 turns (inside); otherwise the chart falls back to single
-//! triangles before any point is placed. A locally injective map of a disk
+//! or 1.5 turns (inside); otherwise the chart gives back the later half of
+//! its triangles (every prefix of the growth order is a disk) until it
+//! passes or is one triangle, before any point is placed. A locally injective map of a disk
 //! with a simple boundary is injective, so every 2D point of the polygon
 //! lies in exactly one projected triangle (or on an edge between two).
 //!
@@ -41,15 +42,16 @@ use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use crate::adaptive::EdgePlan;
+use crate::buckets::Buckets;
 use crate::normals::Prepared;
 use crate::tessellate::{refine, Tess, INSET, LAYER_GAP, MIN_SEPARATION};
 
 /// Largest angle between a chart triangle's face normal and the seed's.
 pub const CONE_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// Largest chart area, in target lengths squared.
-pub const MAX_AREA: f64 = 400.0;
+pub const MAX_AREA: f64 = 1600.0;
 /// Most input triangles in one chart.
-pub const MAX_TRIS: usize = 48;
+pub const MAX_TRIS: usize = 256;
 
 const APEX: f64 = 0.866_025_403_784_438_6;
 
@@ -108,16 +110,10 @@ pub struct ChartLimits {
 
 impl Default for ChartLimits {
     fn default() -> Self {
-        let env = |k: &str, d: f64| {
-            std::env::var(k)
-                .ok()
-                .and_then(|v| v.parse().ok())
-                .unwrap_or(d)
-        };
         ChartLimits {
-            cone_rad: env("UTS_CHART_CONE", 20.0).to_radians(),
-            max_area: env("UTS_CHART_AREA", MAX_AREA),
-            max_tris: env("UTS_CHART_TRIS", MAX_TRIS as f64) as usize,
+            cone_rad: CONE_RAD,
+            max_area: MAX_AREA,
+            max_tris: MAX_TRIS,
         }
     }
 }
@@ -125,12 +121,11 @@ impl Default for ChartLimits {
 /// True when edge `e` may lie inside a chart.
 fn smooth_edge(prep: &Prepared, plans: &[EdgePlan], e: usize) -> bool {
     let edge = &prep.edges.edges[e];
-    let plan = &plans[e];
-    edge.face_count == 2
-        && edge.forward_count == 1
-        && plan.curves == 1
-        && !plan.data.straight
-        && !plan.data.split()
+    if !(edge.face_count == 2 && edge.forward_count == 1 && plans[e].curves == 1) {
+        return false;
+    }
+    let data = crate::normals::edge_data(prep, e);
+    !data.straight && !data.split()
 }
 
 /// The other face of edge `e` from `t` (None on boundary and non-manifold
@@ -148,8 +143,7 @@ fn across(prep: &Prepared, e: u32, t: u32) -> Option<u32> {
 }
 
 /// Grows the charts of `prep` (see the module doc); `target_m` is the
-/// target edge length. Charts that fail the flattening checks become
-/// single triangles.
+/// target edge length. Charts that fail the flattening checks shrink.
 pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits) -> Charts {
     use rayon::prelude::*;
     let tris = &prep.mesh.triangles;
@@ -218,7 +212,7 @@ pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits
             }
             let fu = fnorm[ui];
             let len = fu.length();
-            if !(len > 0.0) || fu.dot(ns) < cos_cone * len {
+            if len.is_nan() || len <= 0.0 || fu.dot(ns) < cos_cone * len {
                 continue;
             }
             let a_u = 0.5 * len / unit2;
@@ -256,56 +250,42 @@ pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits
             count += 1;
             push_nb(u, &mut queue, &owner);
         }
+        // Flattening checks; a chart that fails them gives back the later
+        // half of its triangles (every prefix of the growth order is a
+        // disk) until it passes or is one triangle. The rest are grown
+        // again from later seeds.
+        let s0 = start[c as usize] as usize;
+        let mut len = order.len() - s0;
+        while len > 1 && Domain::new(prep, &order[s0..s0 + len], &owner, c, target_m).is_none() {
+            let keep = len / 2;
+            for &t in &order[s0 + keep..s0 + len] {
+                owner[t as usize] = u32::MAX;
+            }
+            len = keep;
+        }
+        order.truncate(s0 + len);
     }
     start.push(order.len() as u32);
-    let grown = Charts {
-        start,
-        tris: order,
-        interior_edge: Vec::new(),
-        owner: Vec::new(),
-    };
-    // Flattening checks, in parallel; failed charts become singles.
-    let ok: Vec<bool> = (0..grown.len())
-        .into_par_iter()
-        .map(|c| {
-            let ch = grown.chart(c);
-            ch.len() == 1 || Domain::new(prep, ch, &owner, c as u32, target_m).is_some()
-        })
-        .collect();
-    let mut out = Charts {
-        start: Vec::with_capacity(grown.start.len()),
-        tris: Vec::with_capacity(nt),
-        interior_edge: vec![false; ne],
-        owner: vec![0; nt],
-    };
-    for (c, &good) in ok.iter().enumerate() {
-        let ch = grown.chart(c);
-        if good {
-            let id = out.start.len() as u32;
-            out.start.push(out.tris.len() as u32);
-            out.tris.extend_from_slice(ch);
-            for &t in ch {
-                out.owner[t as usize] = id;
-            }
-        } else {
-            for &t in ch {
-                out.owner[t as usize] = out.start.len() as u32;
-                out.start.push(out.tris.len() as u32);
-                out.tris.push(t);
-            }
+    let mut interior_edge = vec![false; ne];
+    for c in 0..start.len() - 1 {
+        let ch = &order[start[c] as usize..start[c + 1] as usize];
+        if ch.len() < 2 {
+            continue;
         }
-        if good && ch.len() > 1 {
-            for &t in ch {
-                for e in prep.edges.tri_edges[t as usize] {
-                    if across(prep, e, t).is_some_and(|o| owner[o as usize] == c as u32) {
-                        out.interior_edge[e as usize] = true;
-                    }
+        for &t in ch {
+            for e in prep.edges.tri_edges[t as usize] {
+                if across(prep, e, t).is_some_and(|o| owner[o as usize] == c as u32) {
+                    interior_edge[e as usize] = true;
                 }
             }
         }
     }
-    out.start.push(out.tris.len() as u32);
-    out
+    Charts {
+        start,
+        tris: order,
+        interior_edge,
+        owner,
+    }
 }
 
 /// One side of a chart's boundary loop: side `k` of chart triangle `lt`.
@@ -325,6 +305,8 @@ pub struct Domain {
     pub q: Vec<[DVec2; 3]>,
     /// The boundary loop, in order.
     pub sides: Vec<Side>,
+    /// The triangles, bucketed by their boxes.
+    grid: Buckets,
 }
 
 /// True when closed segments `ab` and `cd` meet.
@@ -485,7 +467,44 @@ impl Domain {
                 return None;
             }
         }
-        Some(Domain { q, sides })
+        let boxes: Vec<(DVec2, DVec2)> = q
+            .iter()
+            .map(|f| (f[0].min(f[1]).min(f[2]), f[0].max(f[1]).max(f[2])))
+            .collect();
+        let (lo, hi) = boxes
+            .iter()
+            .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(l, h), b| {
+                (l.min(b.0), h.max(b.1))
+            });
+        let mean = (q
+            .iter()
+            .map(|f| (f[1] - f[0]).perp_dot(f[2] - f[0]))
+            .sum::<f64>()
+            / q.len() as f64)
+            .max(0.0)
+            .sqrt();
+        let grid = Buckets::new(lo, hi, mean, 4 * q.len(), &boxes);
+        Some(Domain { q, sides, grid })
+    }
+
+    /// Barycentrics of `p` in chart triangle `lt`, and the least of them.
+    #[inline]
+    fn bary(&self, lt: usize, p: DVec2) -> ([f64; 3], f64) {
+        let [a, b, c] = self.q[lt];
+        let d = (b - a).perp_dot(c - a);
+        let b1 = (p - a).perp_dot(c - a) / d;
+        let b2 = (b - a).perp_dot(p - a) / d;
+        let bc = [1.0 - b1 - b2, b1, b2];
+        (bc, bc[0].min(bc[1]).min(bc[2]))
+    }
+
+    /// True when `p` lies inside a chart triangle by more than `eps` in
+    /// barycentric terms.
+    pub fn inside(&self, p: DVec2, eps: f64) -> bool {
+        self.grid
+            .at(p)
+            .iter()
+            .any(|&lt| self.bary(lt as usize, p).1 > eps)
     }
 
     /// The chart triangle whose projection contains `p` (or, outside all,
@@ -493,17 +512,23 @@ impl Domain {
     /// barycentrics, and the least raw barycentric (negative outside).
     pub fn locate(&self, p: DVec2) -> (usize, [f64; 3], f64) {
         let mut best = (0usize, [1.0, 0.0, 0.0], f64::NEG_INFINITY);
-        for (lt, f) in self.q.iter().enumerate() {
-            let [a, b, c] = *f;
-            let d = (b - a).perp_dot(c - a);
-            let b1 = (p - a).perp_dot(c - a) / d;
-            let b2 = (b - a).perp_dot(p - a) / d;
-            let bc = [1.0 - b1 - b2, b1, b2];
-            let m = bc[0].min(bc[1]).min(bc[2]);
+        for &lt in self.grid.at(p) {
+            let (bc, m) = self.bary(lt as usize, p);
             if m > best.2 {
-                best = (lt, bc, m);
+                best = (lt as usize, bc, m);
                 if m >= 0.0 {
                     break;
+                }
+            }
+        }
+        if best.2 < 0.0 {
+            for lt in 0..self.q.len() {
+                let (bc, m) = self.bary(lt, p);
+                if m > best.2 {
+                    best = (lt, bc, m);
+                    if m >= 0.0 {
+                        break;
+                    }
                 }
             }
         }
@@ -627,7 +652,7 @@ pub fn interior_points(
 ) {
     let ns = ring.side_start.len() - 1;
     let b = ring.len();
-    if !(h > 0.0) || ns < 3 {
+    if h.is_nan() || h <= 0.0 || ns < 3 {
         return;
     }
     struct S {
@@ -661,16 +686,38 @@ pub fn interior_points(
         .collect();
     let min_sep = MIN_SEPARATION * h;
     let min_sep2 = min_sep * min_sep;
+    // Sides bucketed by their boxes grown by the largest query radius
+    // (every threshold below is under 3 h): a side not listed at a point
+    // is farther than that.
+    let reach = 3.0 * h;
+    let (lo, hi) = ring
+        .p
+        .iter()
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(l, u), p| {
+            (l.min(*p), u.max(*p))
+        });
+    let (lo, hi) = (lo - DVec2::splat(reach), hi + DVec2::splat(reach));
+    let side_boxes: Vec<(DVec2, DVec2)> = sides
+        .iter()
+        .map(|s| {
+            (
+                s.a.min(s.b) - DVec2::splat(reach),
+                s.a.max(s.b) + DVec2::splat(reach),
+            )
+        })
+        .collect();
+    let cells = (b * 4).max(16);
+    let near_sides = Buckets::new(lo, hi, reach, cells, &side_boxes);
     let mut layer: Vec<DVec2> = Vec::with_capacity(b);
     let mut near_corner: Vec<DVec2> = Vec::new();
     for (k, s) in sides.iter().enumerate() {
         for i in 0..s.n {
             let p = s.a + s.dir * (s.sp * (i as f64 + 0.5)) + s.nu * s.off;
-            let others = sides
+            let others = near_sides
+                .at(p)
                 .iter()
-                .enumerate()
-                .filter(|&(j, _)| j != k)
-                .map(|(_, o)| segment_distance(p, o.a, o.b))
+                .filter(|&&j| j as usize != k)
+                .map(|&j| segment_distance(p, sides[j as usize].a, sides[j as usize].b))
                 .fold(f64::INFINITY, f64::min);
             let mut keep = others >= LAYER_GAP * s.off && inside(p);
             if keep && others < 2.0 * h {
@@ -714,6 +761,11 @@ pub fn interior_points(
     let j0 = ((y0 - yf) / dy).floor() as i64;
     let j1 = ((y1 - yf) / dy).ceil() as i64;
     let clear: Vec<f64> = sides.iter().map(|s| s.off + INSET * h).collect();
+    let layer_boxes: Vec<(DVec2, DVec2)> = layer
+        .iter()
+        .map(|p| (*p - DVec2::splat(min_sep), *p + DVec2::splat(min_sep)))
+        .collect();
+    let near_layer = Buckets::new(lo, hi, reach, cells, &layer_boxes);
     for j in j0..=j1 {
         let y = yf + j as f64 * dy;
         let shift = xs + if j.rem_euclid(2) == 1 { 0.5 * h } else { 0.0 };
@@ -722,14 +774,20 @@ pub fn interior_points(
         'pt: for i in i0..=i1 {
             let p = o + u * (shift + i as f64 * h) + v * y;
             let mut near = false;
-            for (s, c) in sides.iter().zip(&clear) {
+            for &j in near_sides.at(p) {
+                let (s, c) = (&sides[j as usize], clear[j as usize]);
                 let d = segment_distance(p, s.a, s.b);
-                if d < *c {
+                if d < c {
                     continue 'pt;
                 }
                 near |= d < c + h;
             }
-            if near && layer.iter().any(|l| l.distance_squared(p) < min_sep2) {
+            if near
+                && near_layer
+                    .at(p)
+                    .iter()
+                    .any(|&l| layer[l as usize].distance_squared(p) < min_sep2)
+            {
                 continue;
             }
             if !inside(p) {
@@ -757,7 +815,7 @@ pub fn tessellate_chart(
     let b = ring.len();
     let mut pts: Vec<Point2<f64>> = Vec::with_capacity(2 * b + 16);
     pts.extend(ring.p.iter().map(|p| Point2::new(p.x, p.y)));
-    let inside = |p: DVec2| dom.locate(p).2 > 1e-9;
+    let inside = |p: DVec2| dom.inside(p, 1e-9);
     interior_points(ring, h, &inside, |p| {
         pts.push(Point2::new(p.x, p.y));
         let (x, n) = map(p);
@@ -765,23 +823,25 @@ pub fn tessellate_chart(
         out.interior_n.push(n);
     });
     let n0 = pts.len();
-    let cons: Vec<[usize; 2]> = (0..b).map(|r| [r, (r + 1) % b]).collect();
-    let mut conflict = false;
-    let Ok(mut cdt) =
-        ConstrainedDelaunayTriangulation::<Point2<f64>>::try_bulk_load_cdt(pts, cons, |_| {
-            conflict = true
-        })
-    else {
-        return false;
-    };
-    if conflict || cdt.num_vertices() != n0 {
-        if std::env::var("UTS_CHART_DEBUG").is_ok() {
-            eprintln!(
-                "chart cdt: conflict {conflict} verts {} of {n0}, ring {b}",
-                cdt.num_vertices()
-            );
+    // Incremental insertion in this order, then the ring's constraints:
+    // spade's constrained bulk load inserts the vertices it skips (outside
+    // the growing hull, as a non-convex ring has) in hash-set order, which
+    // changes the triangulation of co-circular points from run to run.
+    use spade::handles::FixedVertexHandle as V;
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    for p in pts {
+        if cdt.insert(p).is_err() {
+            return false;
         }
+    }
+    if cdt.num_vertices() != n0 {
         return false;
+    }
+    for r in 0..b {
+        let (x, y) = (V::from_index(r), V::from_index((r + 1) % b));
+        if cdt.try_add_constraint(x, y).len() != 1 {
+            return false;
+        }
     }
     let bu = b as u32;
     let skip = |i: u32, j: u32| j < bu && (ring.same_side(i, j) || !ring.chord_inside(i, j));
@@ -791,17 +851,7 @@ pub fn tessellate_chart(
         out.interior_n.push(n);
     };
     let keep = |v: [u32; 3]| v.iter().any(|&i| i >= bu) || ring.face_inside(v);
-    let ok = refine(b, ring_p, target_m, &mut cdt, &skip, &mut add, &keep, out);
-    if !ok && std::env::var("UTS_CHART_DEBUG").is_ok() {
-        eprintln!(
-            "chart refine failed: ring {b}, interior {}, faces {}, fixups {}, tris {}",
-            out.interior_p.len(),
-            out.triangles.len(),
-            out.fixups,
-            dom.q.len()
-        );
-    }
-    ok
+    refine(b, ring_p, target_m, &mut cdt, &skip, &mut add, &keep, out)
 }
 
 /// The fallback of a chart whose triangulation failed: a fan of the ring
@@ -841,6 +891,16 @@ mod tests {
                 Side { lt: 1, k: 1 },
                 Side { lt: 1, k: 2 },
             ],
+            grid: Buckets::new(
+                DVec2::ZERO,
+                DVec2::splat(4.0),
+                1.0,
+                8,
+                &[
+                    (DVec2::ZERO, DVec2::splat(4.0)),
+                    (DVec2::ZERO, DVec2::splat(4.0)),
+                ],
+            ),
         };
         let ring = Ring2::new(&dom, &[4, 4, 4, 4]);
         assert_eq!(ring.len(), 16);
@@ -850,10 +910,214 @@ mod tests {
         assert!(ring.chord_inside(2, 6));
         assert!(ring.chord_inside(6, 2));
         let mut n = 0;
-        interior_points(&ring, 0.99, &|p| dom.locate(p).2 > 1e-9, |p| {
+        interior_points(&ring, 0.99, &|p| dom.inside(p, 1e-9), |p| {
             assert!(p.x > 0.0 && p.x < 4.0 && p.y > 0.0 && p.y < 4.0);
             n += 1;
         });
         assert!(n > 4, "{n}");
+    }
+}
+
+#[cfg(test)]
+mod mesh_tests {
+    use super::*;
+    use crate::adaptive::plan_edge;
+    use crate::normals::{edge_data, prepare, NormalSource};
+    use crate::{subdivide, Scheme, SubdivOptions};
+    use glam::Vec3;
+    use uts_mesh::{procedural, Edges, Mesh};
+
+    /// A small deterministic generator (the tests' only randomness).
+    fn lcg(state: &mut u64) -> f32 {
+        *state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        ((*state >> 40) as f32) / (1u64 << 24) as f32
+    }
+
+    /// Subdivides with and without charts; checks the invariants of both
+    /// and returns (ratio with charts, ratio without, chart triangles).
+    fn run(m: &Mesh, lmax: f64) -> (f64, f64, u64) {
+        let si = Edges::build(m).summary(m);
+        let mut ratios = [0.0; 2];
+        let mut in_charts = 0;
+        for (i, lim) in [
+            ChartLimits::default(),
+            ChartLimits {
+                max_tris: 1,
+                ..ChartLimits::default()
+            },
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let opts = SubdivOptions::new(lmax)
+                .with_scheme(Scheme::Arc)
+                .with_chart_limits(lim);
+            let r = subdivide(m, &opts, None).unwrap();
+            let out = &r.mesh;
+            let so = Edges::build(out).summary(out);
+            assert!(r.report.output.longest_edge_m <= lmax, "chord over Lmax");
+            assert_eq!(r.report.predicted_triangles, r.report.output_triangles);
+            assert_eq!(r.report.zipped_triangles, 0);
+            assert_eq!(so.non_manifold_edges, 0);
+            assert_eq!(so.boundary_edges == 0, si.boundary_edges == 0);
+            assert_eq!(so.boundary_loops, si.boundary_loops);
+            assert_eq!(so.components, si.components);
+            // Every vertex is used (no stray edge points inside charts).
+            let mut used = vec![false; out.positions.len()];
+            for t in &out.triangles {
+                for &v in t {
+                    used[v as usize] = true;
+                }
+            }
+            let unused: Vec<usize> = (0..used.len()).filter(|&v| !used[v]).collect();
+            assert!(
+                unused.is_empty(),
+                "pass {i}: {} unreferenced output vertices of {} (input {}), first {:?}",
+                unused.len(),
+                used.len(),
+                m.positions.len(),
+                &unused[..unused.len().min(8)]
+            );
+            ratios[i] = r.report.output.ratio_to_ideal;
+            if i == 0 {
+                in_charts = r.report.chart_triangles;
+            }
+        }
+        (ratios[0], ratios[1], in_charts)
+    }
+
+    /// A flat grid of uneven (jittered) triangles about 3 Lmax wide, eight
+    /// jitters: charts cover it, every output conforms within Lmax, and the
+    /// count comes near the lattice's. Measured 1.26-1.52, median 1.41
+    /// (1.88-1.90 without charts): the lattice itself gives 1.02; the rest
+    /// is the refinement where it meets the chart borders (staircases of
+    /// grid edges) and the boundary, which depends on the lattice's phase
+    /// along them.
+    #[test]
+    fn uneven_flat_grid_tessellates_near_the_lattice() {
+        let mut ratios = Vec::new();
+        for seed in 1..=8u64 {
+            let mut m = procedural::grid(16, 16, 1.0);
+            let mut s = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+            for p in m.positions.iter_mut() {
+                if p.x > 0.0 && p.x < 16.0 && p.y > 0.0 && p.y < 16.0 {
+                    p.x += 0.4 * (lcg(&mut s) - 0.5);
+                    p.y += 0.4 * (lcg(&mut s) - 0.5);
+                }
+            }
+            let (with, without, in_charts) = run(&m, 0.33);
+            assert!(
+                in_charts as usize >= m.triangles.len() * 9 / 10,
+                "{in_charts}"
+            );
+            assert!(with < 1.7, "ratio {with} (without charts {without})");
+            assert!(with < without - 0.2, "ratio {with} against {without}");
+            ratios.push(with);
+        }
+        ratios.sort_by(f64::total_cmp);
+        assert!(ratios[4] < 1.5, "median ratio {} ({ratios:?})", ratios[4]);
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(4))]
+        /// A sphere of very uneven triangles (jittered icosphere vertices,
+        /// exact normals): closed in, closed out, near the lattice.
+        #[test]
+        fn uneven_sphere_tessellates_near_the_lattice(seed in 1u64..u64::MAX) {
+            let mut m = procedural::icosphere(3);
+            let mut s = seed;
+            for p in m.positions.iter_mut() {
+                let d = Vec3::new(lcg(&mut s) - 0.5, lcg(&mut s) - 0.5, lcg(&mut s) - 0.5);
+                *p = (*p + d * 0.08).normalize();
+            }
+            m.normals = Some(m.positions.clone());
+            let (with, without, in_charts) = run(&m, 0.05);
+            proptest::prop_assert!(in_charts as usize >= m.triangles.len() / 2, "{in_charts}");
+            // Measured about 1.59 (1.81 without charts): the 20° cone
+            // keeps charts to about 350 ideal triangles on this sphere.
+            proptest::prop_assert!(with < 1.7, "ratio {with} (without charts {without})");
+            proptest::prop_assert!(with < without - 0.15, "ratio {with} against {without}");
+        }
+    }
+
+    /// A cube whose faces are `n` x `n` grids (two triangles per square),
+    /// outward, without normals (computed: its edges are creases).
+    fn gridded_cube(n: u32) -> Mesh {
+        let mut pos = Vec::new();
+        let mut tris = Vec::new();
+        for a in 0..3 {
+            for sgn in [-1.0f32, 1.0] {
+                let base = pos.len() as u32;
+                for j in 0..=n {
+                    for i in 0..=n {
+                        let mut p = [0.0f32; 3];
+                        p[a] = sgn;
+                        p[(a + 1) % 3] = -1.0 + 2.0 * i as f32 / n as f32;
+                        p[(a + 2) % 3] = -1.0 + 2.0 * j as f32 / n as f32;
+                        pos.push(Vec3::from(p));
+                    }
+                }
+                let id = |i: u32, j: u32| base + j * (n + 1) + i;
+                for j in 0..n {
+                    for i in 0..n {
+                        let (q0, q1, q2, q3) =
+                            (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+                        if sgn > 0.0 {
+                            tris.push([q0, q1, q2]);
+                            tris.push([q0, q2, q3]);
+                        } else {
+                            tris.push([q0, q2, q1]);
+                            tris.push([q0, q3, q2]);
+                        }
+                    }
+                }
+            }
+        }
+        Mesh::new(pos, tris)
+    }
+
+    #[test]
+    fn a_chart_never_crosses_a_crease() {
+        let m = gridded_cube(6);
+        let prep = prepare(&m, NormalSource::Auto, 40f64.to_radians());
+        assert_eq!(prep.stats.crease_edges, 12 * 6);
+        let target = 0.1;
+        let plans: Vec<_> = (0..prep.edges.edges.len())
+            .map(|e| plan_edge(Scheme::Arc, &edge_data(&prep, e), target))
+            .collect();
+        // A cone wide enough to reach over the 90° creases if they were
+        // not borders.
+        let lim = ChartLimits {
+            cone_rad: 100f64.to_radians(),
+            ..ChartLimits::default()
+        };
+        let charts = grow(&prep, &plans, target, lim);
+        let mut multi = 0;
+        for c in 0..charts.len() {
+            let ch = charts.chart(c);
+            multi += (ch.len() > 1) as usize;
+            let normal = |t: u32| {
+                let [a, b, c] = prep.mesh.triangles[t as usize].map(|i| prep.positions[i as usize]);
+                (b - a).cross(c - a).normalize()
+            };
+            let n0 = normal(ch[0]);
+            for &t in ch {
+                assert!(normal(t).dot(n0) > 1.0 - 1e-9, "chart {c} crosses a crease");
+            }
+        }
+        assert!(multi >= 6, "{multi} charts of several triangles");
+        for (e, &inside) in charts.interior_edge.iter().enumerate() {
+            let d = edge_data(&prep, e);
+            assert!(!(inside && d.split()), "crease edge {e} inside a chart");
+        }
+        // And the subdivision is closed and within Lmax.
+        let opts = SubdivOptions::new(0.1).with_crease_angle_rad(40f64.to_radians());
+        let r = subdivide(&m, &opts, None).unwrap();
+        assert!(r.report.charts >= 6);
+        assert!(r.report.output.longest_edge_m <= 0.1);
+        assert_eq!(r.report.output.edges.boundary_edges, 0);
+        assert_eq!(r.report.output.edges.non_manifold_edges, 0);
     }
 }

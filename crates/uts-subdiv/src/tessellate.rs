@@ -550,9 +550,6 @@ pub(crate) fn refine(
             return false;
         };
         if cdt.num_vertices() == before {
-            if std::env::var("UTS_CHART_DEBUG").is_ok() {
-                eprintln!("refine: midpoint of {i}-{j} ({pi:?} {pj:?}) merged; b {b}");
-            }
             return false;
         }
         add(m, out);
