@@ -402,6 +402,13 @@ struct Scratch {
 
 /// Level of the probe grid of [`interior_stretch`] (at most).
 pub const PROBE_LEVEL: u32 = 4;
+/// The probe level for the triangles of a chart: the chart's spacing is the
+/// largest stretch over all its triangles, so a coarser probe per triangle
+/// loses little (measured at diag/1000: igea 1.468 → 1.464, bunny 1.355 →
+/// 1.352, spot 1.212 → 1.211, suzanne 1.407 → 1.412) and the probes were a
+/// third of the time on igea (generate 10.7-12.2 s → 7.4-7.6 s). Level 1 (no
+/// probe, edge stretch only) leaves too much to the refinement (igea 1.566).
+pub const CHART_PROBE_LEVEL: u32 = 2;
 
 /// How much the scheme's map stretches the triangle's interior: the largest
 /// ratio of mapped 3D chord to flat length over the edges of a barycentric
@@ -415,12 +422,24 @@ pub fn interior_stretch(
     eval: &dyn Fn([f64; 3]) -> DVec3,
     probe: &mut Vec<DVec3>,
 ) -> f64 {
+    interior_stretch_to(flat, counts, unit_m, eval, probe, PROBE_LEVEL)
+}
+
+/// [`interior_stretch`] with the probe level capped at `max_level`.
+pub fn interior_stretch_to(
+    flat: &Flat,
+    counts: [u32; 3],
+    unit_m: f64,
+    eval: &dyn Fn([f64; 3]) -> DVec3,
+    probe: &mut Vec<DVec3>,
+    max_level: u32,
+) -> f64 {
     let n = counts
         .iter()
         .copied()
         .max()
         .unwrap_or(1)
-        .clamp(1, PROBE_LEVEL);
+        .clamp(1, max_level.max(1));
     if n < 2 {
         return 1.0;
     }
@@ -624,12 +643,13 @@ impl Ctx<'_> {
             }
             let flat = Flat { q: dom.q[lt] };
             let eval = |b: [f64; 3]| interior_point(scheme, tc, b);
-            st = st.max(interior_stretch(
+            st = st.max(interior_stretch_to(
                 &flat,
                 *cn,
                 self.target,
                 &eval,
                 &mut sc.probe,
+                CHART_PROBE_LEVEL,
             ));
             stretch = stretch.max(st);
         }
