@@ -1017,6 +1017,7 @@ mod mesh_tests {
             ratios.push(with);
         }
         ratios.sort_by(f64::total_cmp);
+        eprintln!("flat grid ratios with charts: {ratios:?}");
         assert!(ratios[4] < 1.5, "median ratio {} ({ratios:?})", ratios[4]);
     }
 
