@@ -24,8 +24,14 @@
 //!    gives bitwise the same values), then each chunk's points and
 //!    triangles, each chunk freed once copied.
 //!
-//! Vertex order of the output: the welded input vertices, then edge points
-//! by edge (sorted by endpoints), then interior points by triangle.
+//! Charts ([`crate::chart`]) are grown first: groups of smooth neighbouring
+//! triangles tessellated as one polygon, whose inner edges get no points
+//! and whose inner vertices are not output.
+//!
+//! Vertex order of the output: the welded input vertices (less those inside
+//! charts), then edge points by edge (sorted by endpoints; none on edges
+//! inside charts), then interior points by chart (a single triangle is a
+//! chart of one), charts in order of their first triangle.
 
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Instant;
@@ -34,6 +40,7 @@ use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 use uts_mesh::Mesh;
 
+use crate::chart::{self, ChartLimits, Charts, Domain, Ring2};
 use crate::normals::{edge_data, Prepared};
 use crate::scheme::{edge_point, interior_point, EdgeData, Scheme, TriCtx};
 use crate::tessellate::{ring_starts, tessellate, Choice, Flat, Tess};
@@ -54,11 +61,12 @@ pub fn target_length_m(lmax_m: f64, max_abs_coord_m: f64) -> f64 {
     lmax_m * (1.0 - 1e-6) - 4.0 * max_abs_coord_m * f32::EPSILON as f64
 }
 
-/// Per-edge plan: data, split count, stretch of the curve.
+/// Per-edge plan: split count, stretch of the curve. (What the schemes
+/// see of the edge, [`EdgeData`], is recomputed where needed by
+/// [`edge_data`]: bitwise the same each time, and not held for every edge
+/// at once.)
 #[derive(Clone, Debug)]
 pub struct EdgePlan {
-    /// What the schemes see of the edge.
-    pub data: EdgeData,
     /// Split count (pieces).
     pub count: u32,
     /// Longest piece chord over the flat piece length (>= 1 on curves).
@@ -68,7 +76,7 @@ pub struct EdgePlan {
 }
 
 /// Chooses the split count of one edge.
-pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
+pub fn plan_edge(scheme: Scheme, data: &EdgeData, target_m: f64) -> EdgePlan {
     let chord = data.p[0].distance(data.p[1]);
     let curves = if scheme.cracks_at_split_normals() && data.split() {
         2
@@ -85,7 +93,7 @@ pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
                 let q = if i == n {
                     data.p[1]
                 } else {
-                    edge_point(scheme, &data, side, i as f64 / n as f64)
+                    edge_point(scheme, data, side, i as f64 / n as f64)
                 };
                 longest = longest.max(prev.distance(q));
                 prev = q;
@@ -104,7 +112,6 @@ pub fn plan_edge(scheme: Scheme, data: EdgeData, target_m: f64) -> EdgePlan {
         1.0
     };
     EdgePlan {
-        data,
         count: n,
         stretch,
         curves,
@@ -121,6 +128,7 @@ pub fn run(
     scheme: Scheme,
     lmax_m: f64,
     max_triangles: u64,
+    chart_limits: ChartLimits,
     progress: Option<Progress>,
 ) -> Result<(Mesh, GenStats), SubdivError> {
     let t0 = Instant::now();
@@ -134,7 +142,7 @@ pub fn run(
     }
     let plans: Vec<EdgePlan> = (0..prep.edges.edges.len())
         .into_par_iter()
-        .map(|e| plan_edge(scheme, edge_data(prep, e), target))
+        .map(|e| plan_edge(scheme, &edge_data(prep, e), target))
         .collect();
     let tris = &prep.mesh.triangles;
     // A rigorous lower bound first, in O(T): no triangle with every edge at
@@ -163,13 +171,26 @@ pub fn run(
             .fold(1.0f64, |m, &e| m.max(plans[e as usize].stretch));
         LATTICE_SPACING / s
     };
-    // Edge point offsets.
-    let nv0 = prep.positions.len() as u64;
+    // Charts (sequential greedy growth: independent of the thread count).
+    let charts = chart::grow(prep, &plans, target, chart_limits);
+    // Edge point offsets (none for edges inside a chart).
+    let own_points = |e: usize| -> u64 {
+        if charts.interior_edge[e] {
+            0
+        } else {
+            (plans[e].count as u64 - 1) * plans[e].curves as u64
+        }
+    };
+    // Input vertices inside a chart (every edge at them inside it) are
+    // not output: the chart's lattice replaces them. The rest keep their
+    // order.
+    let vmap = kept_vertices(prep, &charts);
+    let nv0 = vmap.iter().filter(|&&v| v != u32::MAX).count() as u64;
     let mut offsets = Vec::with_capacity(plans.len());
     let mut acc = nv0;
-    for p in &plans {
+    for e in 0..plans.len() {
         offsets.push(acc);
-        acc += (p.count as u64 - 1) * p.curves as u64;
+        acc += own_points(e);
     }
     if acc >= FLAG as u64 {
         return Err(SubdivError::TooManyVertices { count: acc });
@@ -180,6 +201,7 @@ pub fn run(
         prep,
         plans: &plans,
         offsets: &offsets,
+        vmap: &vmap,
         edge_pts: &[],
         scheme,
         target,
@@ -196,27 +218,38 @@ pub fn run(
     {
         let mut rest: &mut [Vec3] = &mut edge_pts;
         let mut slices: Vec<&mut [Vec3]> = Vec::with_capacity(plans.len());
-        for p in &plans {
-            let (a, b) =
-                std::mem::take(&mut rest).split_at_mut(((p.count - 1) * p.curves as u32) as usize);
+        for e in 0..plans.len() {
+            let (a, b) = std::mem::take(&mut rest).split_at_mut(own_points(e) as usize);
             slices.push(a);
             rest = b;
         }
         slices
             .into_par_iter()
             .zip(plans.par_iter())
-            .for_each(|(s, p)| {
+            .enumerate()
+            .for_each(|(e, (s, p))| {
+                if s.is_empty() {
+                    return;
+                }
+                let data = edge_data(prep, e);
                 let n = p.count;
                 for side in 0..p.curves as usize {
                     for i in 1..n {
                         s[side * (n as usize - 1) + i as usize - 1] =
-                            edge_point(scheme, &p.data, side, i as f64 / n as f64).as_vec3();
+                            edge_point(scheme, &data, side, i as f64 / n as f64).as_vec3();
                     }
                 }
             });
     }
     let mut positions: Vec<Vec3> = Vec::with_capacity(acc as usize + cap_t / 2);
-    positions.extend_from_slice(&prep.mesh.positions);
+    positions.extend(
+        prep.mesh
+            .positions
+            .iter()
+            .zip(&vmap)
+            .filter(|(_, &m)| m != u32::MAX)
+            .map(|(p, _)| *p),
+    );
     positions.extend_from_slice(&edge_pts);
     let ctx = Ctx {
         edge_pts: &edge_pts,
@@ -227,10 +260,30 @@ pub fn run(
     // order. The running count is exact; once it passes the limit the
     // output is dropped and the rest only counted, so the refusal names the
     // exact count and memory never holds more than the limit.
-    let n_chunks = tris.len().div_ceil(CHUNK);
+    // Chunks: consecutive charts of at least CHUNK input triangles.
+    let mut chunk_start: Vec<usize> = vec![0];
+    let mut in_chunk = 0;
+    for c in 0..charts.len() {
+        in_chunk += charts.chart(c).len();
+        if in_chunk >= CHUNK {
+            chunk_start.push(c + 1);
+            in_chunk = 0;
+        }
+    }
+    if *chunk_start.last().unwrap_or(&0) != charts.len() {
+        chunk_start.push(charts.len());
+    }
+    let n_chunks = chunk_start.len() - 1;
     let wave = (rayon::current_num_threads() * 2).max(1);
     let mut stats = GenStats {
         cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
+        charts: (0..charts.len())
+            .filter(|&c| charts.chart(c).len() > 1)
+            .count() as u64,
+        chart_triangles: (0..charts.len())
+            .map(|c| charts.chart(c).len())
+            .filter(|&n| n > 1)
+            .sum::<usize>() as u64,
         plan_s,
         ..GenStats::default()
     };
@@ -242,14 +295,19 @@ pub fn run(
         let outs: Vec<ChunkOut> = (w0..(w0 + wave).min(n_chunks))
             .into_par_iter()
             .map_init(Scratch::default, |sc, c| {
-                let r = c * CHUNK..((c + 1) * CHUNK).min(tris.len());
-                let n = r.len() as u64;
-                let o = ctx.chunk(r, &h_of, keep, sc);
+                let r = chunk_start[c]..chunk_start[c + 1];
+                let n = charts.start[r.end] as u64 - charts.start[r.start] as u64;
+                let o = ctx.chunk(&charts, r, &h_of, keep, sc);
                 done.fetch_add(n, Ordering::Relaxed);
                 o
             })
             .collect();
         for o in outs {
+            if o.internal {
+                return Err(SubdivError::Internal(
+                    "a chart failed the flattening it passed while growing".into(),
+                ));
+            }
             total_t += o.n_tris;
             total_p += o.n_points;
             stats.folds += o.folds;
@@ -292,9 +350,36 @@ pub fn run(
     Ok((Mesh::new(positions, triangles), stats))
 }
 
+/// The output index of every input vertex, `u32::MAX` for those whose
+/// edges all lie inside charts (vertices on no edge are kept).
+fn kept_vertices(prep: &Prepared, charts: &Charts) -> Vec<u32> {
+    let nv = prep.positions.len();
+    let mut on_edge = vec![false; nv];
+    let mut on_border = vec![false; nv];
+    for (e, edge) in prep.edges.edges.iter().enumerate() {
+        for v in edge.v {
+            on_edge[v as usize] = true;
+            on_border[v as usize] |= !charts.interior_edge[e];
+        }
+    }
+    let mut next = 0u32;
+    (0..nv)
+        .map(|v| {
+            if on_edge[v] && !on_border[v] {
+                u32::MAX
+            } else {
+                next += 1;
+                next - 1
+            }
+        })
+        .collect()
+}
+
 /// One chunk's output: interior points and triangles (interior points
 /// flagged with [`FLAG`], numbered within the chunk).
 struct ChunkOut {
+    /// A chart failed the flattening it passed while growing (a bug).
+    internal: bool,
     points: Vec<Vec3>,
     tris: Vec<[u32; 3]>,
     n_tris: u64,
@@ -312,10 +397,18 @@ struct Scratch {
     ring_p: Vec<DVec3>,
     ring_id: Vec<u32>,
     ring_b: Vec<[f64; 3]>,
+    ring_n: Vec<DVec3>,
 }
 
 /// Level of the probe grid of [`interior_stretch`] (at most).
 pub const PROBE_LEVEL: u32 = 4;
+/// The probe level for the triangles of a chart: the chart's spacing is the
+/// largest stretch over all its triangles, so a coarser probe per triangle
+/// loses little (measured at diag/1000: igea 1.468 → 1.464, bunny 1.355 →
+/// 1.352, spot 1.212 → 1.211, suzanne 1.407 → 1.412) and the probes were a
+/// third of the time on igea (generate 10.7-12.2 s → 7.4-7.6 s). Level 1 (no
+/// probe, edge stretch only) leaves too much to the refinement (igea 1.566).
+pub const CHART_PROBE_LEVEL: u32 = 2;
 
 /// How much the scheme's map stretches the triangle's interior: the largest
 /// ratio of mapped 3D chord to flat length over the edges of a barycentric
@@ -329,12 +422,24 @@ pub fn interior_stretch(
     eval: &dyn Fn([f64; 3]) -> DVec3,
     probe: &mut Vec<DVec3>,
 ) -> f64 {
+    interior_stretch_to(flat, counts, unit_m, eval, probe, PROBE_LEVEL)
+}
+
+/// [`interior_stretch`] with the probe level capped at `max_level`.
+pub fn interior_stretch_to(
+    flat: &Flat,
+    counts: [u32; 3],
+    unit_m: f64,
+    eval: &dyn Fn([f64; 3]) -> DVec3,
+    probe: &mut Vec<DVec3>,
+    max_level: u32,
+) -> f64 {
     let n = counts
         .iter()
         .copied()
         .max()
         .unwrap_or(1)
-        .clamp(1, PROBE_LEVEL);
+        .clamp(1, max_level.max(1));
     if n < 2 {
         return 1.0;
     }
@@ -389,7 +494,9 @@ struct Ctx<'a> {
     edge_pts: &'a [Vec3],
     scheme: Scheme,
     target: f64,
-    /// Input vertex count (the first edge point's output index).
+    /// Output index of each input vertex (`u32::MAX`: inside a chart).
+    vmap: &'a [u32],
+    /// Output input-vertex count (the first edge point's output index).
     nv0: u64,
 }
 
@@ -400,29 +507,9 @@ impl Ctx<'_> {
         let prep = self.prep;
         let tri = prep.mesh.triangles[t];
         let te = prep.edges.tri_edges[t];
-        let p = tri.map(|i| prep.positions[i as usize]);
-        let n = prep.corner_normals[t];
-        let mut reversed = [false; 3];
-        let mut side = [0usize; 3];
-        let mut counts = [0u32; 3];
-        for k in 0..3 {
-            let e = &prep.edges.edges[te[k] as usize];
-            reversed[k] = tri[k] != e.v[0];
-            let plan = &self.plans[te[k] as usize];
-            side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
-                1
-            } else {
-                0
-            };
-            counts[k] = plan.count;
-        }
-        let ctx = TriCtx {
-            p,
-            n,
-            edges: te.map(|e| &self.plans[e as usize].data),
-            reversed,
-            side,
-        };
+        let ed = te.map(|e| edge_data(prep, e as usize));
+        let (ctx, counts) = self.tri_ctx(t, &ed);
+        let (p, reversed, side) = (ctx.p, ctx.reversed, ctx.side);
         sc.ring_p.clear();
         sc.ring_id.clear();
         sc.ring_b.clear();
@@ -433,7 +520,7 @@ impl Ctx<'_> {
             let mut bc = [0.0; 3];
             bc[k] = 1.0;
             sc.ring_b.push(bc);
-            sc.ring_id.push(tri[k]);
+            sc.ring_id.push(self.vmap[tri[k] as usize]);
             for i in 1..cnt {
                 let ic = if reversed[k] { cnt - i } else { i };
                 // The stored (f32) edge point: both triangles of the edge
@@ -467,14 +554,168 @@ impl Ctx<'_> {
         )
     }
 
+    /// The scheme's view of input triangle `t` and its three edge counts.
+    fn tri_ctx<'b>(&self, t: usize, ed: &'b [EdgeData; 3]) -> (TriCtx<'b>, [u32; 3]) {
+        let prep = self.prep;
+        let tri = prep.mesh.triangles[t];
+        let te = prep.edges.tri_edges[t];
+        let mut reversed = [false; 3];
+        let mut side = [0usize; 3];
+        let mut counts = [0u32; 3];
+        for k in 0..3 {
+            let e = &prep.edges.edges[te[k] as usize];
+            reversed[k] = tri[k] != e.v[0];
+            let plan = &self.plans[te[k] as usize];
+            side[k] = if plan.curves == 2 && e.faces[0] as usize != t {
+                1
+            } else {
+                0
+            };
+            counts[k] = plan.count;
+        }
+        let ctx = TriCtx {
+            p: tri.map(|i| prep.positions[i as usize]),
+            n: prep.corner_normals[t],
+            edges: [&ed[0], &ed[1], &ed[2]],
+            reversed,
+            side,
+        };
+        (ctx, counts)
+    }
+
+    /// Tessellates chart `c` (of several triangles) and appends it to `out`.
+    fn chart(&self, charts: &Charts, c: usize, keep: bool, sc: &mut Scratch, out: &mut ChunkOut) {
+        let prep = self.prep;
+        let ch = charts.chart(c);
+        let Some(dom) = Domain::new(prep, ch, &charts.owner, c as u32, self.target) else {
+            out.internal = true;
+            return;
+        };
+        let eds: Vec<[EdgeData; 3]> = ch
+            .iter()
+            .map(|&t| prep.edges.tri_edges[t as usize].map(|e| edge_data(prep, e as usize)))
+            .collect();
+        let ctxs: Vec<(TriCtx<'_>, [u32; 3])> = ch
+            .iter()
+            .zip(&eds)
+            .map(|(&t, ed)| self.tri_ctx(t as usize, ed))
+            .collect();
+        // The ring: each border side's corner, then its stored edge points.
+        sc.ring_p.clear();
+        sc.ring_id.clear();
+        sc.ring_n.clear();
+        let mut counts = Vec::with_capacity(dom.sides.len());
+        for s in &dom.sides {
+            let (tc, cn) = &ctxs[s.lt as usize];
+            let t = ch[s.lt as usize] as usize;
+            let k = s.k as usize;
+            let e = prep.edges.tri_edges[t][k] as usize;
+            let cnt = cn[k];
+            counts.push(cnt);
+            sc.ring_p.push(tc.p[k]);
+            sc.ring_id
+                .push(self.vmap[prep.mesh.triangles[t][k] as usize]);
+            sc.ring_n.push(tc.n[k]);
+            for i in 1..cnt {
+                let ic = if tc.reversed[k] { cnt - i } else { i };
+                let id = self.offsets[e] + (tc.side[k] as u64) * (cnt as u64 - 1) + (ic as u64 - 1);
+                sc.ring_id.push(id as u32);
+                sc.ring_p
+                    .push(self.edge_pts[(id - self.nv0) as usize].as_dvec3());
+                let s = i as f64 / cnt as f64;
+                sc.ring_n.push(tc.n[k] * (1.0 - s) + tc.n[(k + 1) % 3] * s);
+            }
+        }
+        let ring = Ring2::new(&dom, &counts);
+        let scheme = self.scheme;
+        // Lattice spacing: the largest stretch of any triangle's edges or
+        // interior, measured against its projected shape: the tilt of a
+        // triangle to the chart's plane shrinks the spacing too. Measured,
+        // this costs fewer points than leaving the stretched lattice edges
+        // to the refinement, and the largest stretch fewer than the
+        // area-weighted mean (docs/subdivision.md).
+        let mut stretch = 1.0f64;
+        for (lt, (tc, cn)) in ctxs.iter().enumerate() {
+            let t = ch[lt] as usize;
+            let mut st = 1.0f64;
+            for e in prep.edges.tri_edges[t] {
+                st = st.max(self.plans[e as usize].stretch);
+            }
+            let flat = Flat { q: dom.q[lt] };
+            let eval = |b: [f64; 3]| interior_point(scheme, tc, b);
+            st = st.max(interior_stretch_to(
+                &flat,
+                *cn,
+                self.target,
+                &eval,
+                &mut sc.probe,
+                CHART_PROBE_LEVEL,
+            ));
+            stretch = stretch.max(st);
+        }
+        let h = LATTICE_SPACING / stretch;
+        let map = |p: glam::DVec2| -> (DVec3, DVec3) {
+            let (lt, b, _) = dom.locate(p);
+            let (tc, _) = &ctxs[lt];
+            let x = interior_point(scheme, tc, b);
+            let n = tc.n[0] * b[0] + tc.n[1] * b[1] + tc.n[2] * b[2];
+            (x, n)
+        };
+        if !chart::tessellate_chart(&dom, &ring, &sc.ring_p, h, &map, self.target, &mut sc.tess) {
+            chart::fan(sc.ring_p.len(), &mut sc.tess);
+        }
+        let tess = &sc.tess;
+        out.fixups += tess.fixups as u64;
+        if tess.zipped {
+            out.zipped += ch.len() as u64;
+        }
+        out.n_tris += tess.triangles.len() as u64;
+        out.n_points += tess.interior_p.len() as u64;
+        if !keep {
+            return;
+        }
+        let nb = sc.ring_p.len() as u32;
+        let base = out.points.len() as u32;
+        out.points
+            .extend(tess.interior_p.iter().map(|q| q.as_vec3()));
+        let (ring_p, ring_n, ring_id) = (&sc.ring_p, &sc.ring_n, &sc.ring_id);
+        let get = |i: u32| -> (DVec3, DVec3) {
+            if i < nb {
+                (ring_p[i as usize], ring_n[i as usize])
+            } else {
+                let j = (i - nb) as usize;
+                (
+                    tess.interior_p[j],
+                    tess.interior_n.get(j).copied().unwrap_or(DVec3::ZERO),
+                )
+            }
+        };
+        for lt in &tess.triangles {
+            let [(a, na), (b, nb_), (c, nc)] = lt.map(get);
+            let gn = (b - a).cross(c - a);
+            if gn.dot(na + nb_ + nc) < 0.0 {
+                out.folds += 1;
+            }
+            out.tris.push(lt.map(|i| {
+                if i < nb {
+                    ring_id[i as usize]
+                } else {
+                    FLAG | (base + i - nb)
+                }
+            }));
+        }
+    }
+
     fn chunk(
         &self,
+        charts: &Charts,
         range: std::ops::Range<usize>,
         h_of: &(dyn Fn(usize) -> f64 + Sync),
         keep: bool,
         sc: &mut Scratch,
     ) -> ChunkOut {
         let mut out = ChunkOut {
+            internal: false,
             points: Vec::new(),
             tris: Vec::new(),
             n_tris: 0,
@@ -483,7 +724,13 @@ impl Ctx<'_> {
             fixups: 0,
             zipped: 0,
         };
-        for t in range {
+        for c in range {
+            let ch = charts.chart(c);
+            if ch.len() > 1 {
+                self.chart(charts, c, keep, sc, &mut out);
+                continue;
+            }
+            let t = ch[0] as usize;
             self.tessellate(t, h_of(t), sc);
             let tess = &sc.tess;
             out.fixups += tess.fixups as u64;
@@ -545,7 +792,7 @@ mod tests {
     fn straight_edge_count_is_the_ceiling() {
         let p = prepare(&procedural::grid(1, 1, 1.0), NormalSource::Auto, 1.0);
         let d = edge_data(&p, 0);
-        let plan = plan_edge(Scheme::Linear, d, 0.3);
+        let plan = plan_edge(Scheme::Linear, &d, 0.3);
         assert_eq!(plan.count, 4);
         assert_eq!(plan.stretch, 1.0);
     }
