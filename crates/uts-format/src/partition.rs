@@ -23,9 +23,9 @@ const GROWTH_SLACK: usize = 64;
 /// Partitions the triangles of `mesh` into blocks of at most
 /// `block_triangles`: each grown breadth-first from one seed to 63/64 of
 /// the cap, then blocks merged into an edge-adjacent block with room
-/// ([`merge_blocks`]), so the pockets that breadth-first growth leaves
+/// (`merge_blocks`), so the pockets that breadth-first growth leaves
 /// between blocks do not become blocks of their own, then the ears of the
-/// borders moved across ([`smooth_borders`]). Returns the triangle indices
+/// borders moved across (`smooth_borders`). Returns the triangle indices
 /// of every block, in order. Deterministic.
 pub fn grow_blocks(mesh: &Mesh, edges: &Edges, block_triangles: usize) -> Vec<Vec<u32>> {
     let cap = block_triangles.max(1);
