@@ -212,26 +212,7 @@ impl<R: Read + Seek> IndexedReader<R> {
     /// [`IndexedReader::block`]; on an error `out`'s content is
     /// unspecified.
     pub fn block_into(&mut self, i: u32, out: &mut DecodedBlock) -> Result<(), FormatError> {
-        let e = *self.index.get(i as usize).ok_or_else(|| {
-            FormatError::InvalidInput(format!(
-                "block {i} requested, the file has {}",
-                self.index.len()
-            ))
-        })?;
-        self.r
-            .seek(SeekFrom::Start(e.offset))
-            .map_err(io(e.offset))?;
-        // The tag and the record header in one read, then the payload in
-        // one more: with an unbuffered file, two `read` calls of exactly
-        // the record's bytes (see [`IndexedReader::map_reader`]).
-        let mut rh = [0u8; BLOCK_HEADER_BYTES];
-        read_full(&mut self.r, &mut rh, e.offset, "block header")?;
-        if rh[0] != TAG_BLOCK {
-            return Err(FormatError::BadTag {
-                offset: e.offset,
-                tag: rh[0],
-            });
-        }
+        let (e, rh) = self.record_header(i)?;
         read_block_after_header_into(
             &mut self.r,
             &self.header,
@@ -244,13 +225,37 @@ impl<R: Read + Seek> IndexedReader<R> {
         self.check_count(i, e, out.triangles.len() as u64)
     }
 
+    /// Seeks to block `i`'s record and reads its tag and record header in
+    /// one read; the payload then follows in one more: with an unbuffered
+    /// file, two `read` calls of exactly the record's bytes (see
+    /// [`IndexedReader::map_reader`]).
+    fn record_header(
+        &mut self,
+        i: u32,
+    ) -> Result<(IndexEntry, [u8; BLOCK_HEADER_BYTES]), FormatError> {
+        let e = *self.index.get(i as usize).ok_or_else(|| {
+            FormatError::InvalidInput(format!(
+                "block {i} requested, the file has {}",
+                self.index.len()
+            ))
+        })?;
+        self.r
+            .seek(SeekFrom::Start(e.offset))
+            .map_err(io(e.offset))?;
+        let mut rh = [0u8; BLOCK_HEADER_BYTES];
+        read_full(&mut self.r, &mut rh, e.offset, "block header")?;
+        if rh[0] != TAG_BLOCK {
+            return Err(FormatError::BadTag {
+                offset: e.offset,
+                tag: rh[0],
+            });
+        }
+        Ok((e, rh))
+    }
+
     /// The triangle count of block `i` against the index.
     fn check_count(&self, i: u32, e: IndexEntry, got: u64) -> Result<(), FormatError> {
-        let want = self
-            .index
-            .get(i as usize + 1)
-            .map_or(self.totals.triangles, |n| n.first_triangle)
-            - e.first_triangle;
+        let want = self.block_triangles(i).unwrap_or(0);
         if got != want {
             return Err(FormatError::BadField {
                 structure: "block",
@@ -277,23 +282,7 @@ impl<R: Read + Seek> IndexedReader<R> {
         out: &mut DecodedBlock,
         skip: impl FnOnce(&[[i32; 3]; 2], &NormalCone) -> bool,
     ) -> Result<bool, FormatError> {
-        let e = *self.index.get(i as usize).ok_or_else(|| {
-            FormatError::InvalidInput(format!(
-                "block {i} requested, the file has {}",
-                self.index.len()
-            ))
-        })?;
-        self.r
-            .seek(SeekFrom::Start(e.offset))
-            .map_err(io(e.offset))?;
-        let mut rh = [0u8; BLOCK_HEADER_BYTES];
-        read_full(&mut self.r, &mut rh, e.offset, "block header")?;
-        if rh[0] != TAG_BLOCK {
-            return Err(FormatError::BadTag {
-                offset: e.offset,
-                tag: rh[0],
-            });
-        }
+        let (e, rh) = self.record_header(i)?;
         let parsed = RecordHeader::parse(&self.header, &rh, i, e.offset)?;
         let cone = NormalCone::from_stored(parsed.axis_q, parsed.cos_q);
         if !skip(&parsed.bbox, &cone) {
