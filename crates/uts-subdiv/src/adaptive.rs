@@ -573,12 +573,17 @@ impl Ctx<'_> {
             };
             counts[k] = plan.count;
         }
+        let (p, n) = (
+            tri.map(|i| prep.positions[i as usize]),
+            prep.corner_normals[t],
+        );
         let ctx = TriCtx {
-            p: tri.map(|i| prep.positions[i as usize]),
-            n: prep.corner_normals[t],
+            p,
+            n,
             edges: [&ed[0], &ed[1], &ed[2]],
             reversed,
             side,
+            arcs: (self.scheme == Scheme::Arc).then(|| crate::arc::side_arcs(&p, &n)),
         };
         (ctx, counts)
     }

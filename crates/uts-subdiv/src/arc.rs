@@ -46,45 +46,109 @@ pub struct ArcPoint {
     pub n: DVec3,
 }
 
+/// The part of an arc that does not depend on the parameter (two `asin`,
+/// the bulge plane, the endpoints' normal residuals): built once per edge
+/// of a triangle, then evaluated at many parameters with [`Arc::at`]
+/// (bitwise the values [`arc`] gives: the same operations in the same
+/// order).
+#[derive(Clone, Copy, Debug)]
+pub struct Arc {
+    p0: DVec3,
+    c: DVec3,
+    n0: DVec3,
+    n1: DVec3,
+    /// `None`: a straight segment (degenerate chord or no bulge).
+    curve: Option<Curve>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Curve {
+    len: f64,
+    ch: DVec3,
+    h: DVec3,
+    mid: DVec3,
+    theta: f64,
+    st: f64,
+    r0: DVec3,
+    r1: DVec3,
+}
+
+impl Arc {
+    /// The arc from `(p0, n0)` to `(p1, n1)` (always inlined: where only
+    /// the point of [`Arc::at`] is used, the normal's residuals vanish).
+    #[inline(always)]
+    pub fn new(p0: DVec3, n0: DVec3, p1: DVec3, n1: DVec3) -> Self {
+        let c = p1 - p0;
+        let len = c.length();
+        let straight = Arc {
+            p0,
+            c,
+            n0,
+            n1,
+            curve: None,
+        };
+        if len <= 0.0 || !len.is_finite() {
+            return straight;
+        }
+        let ch = c / len;
+        let s0 = (-ch.dot(n0)).clamp(-1.0, 1.0);
+        let s1 = ch.dot(n1).clamp(-1.0, 1.0);
+        let theta = (0.5 * (s0.asin() + s1.asin())).clamp(-MAX_THETA_RAD, MAX_THETA_RAD);
+        let hs = n0 + n1;
+        let hperp = hs - ch * hs.dot(ch);
+        let hl = hperp.length();
+        let mid = (p0 + p1) * 0.5;
+        if theta.abs() < 1e-9 || hl < 1e-12 {
+            return straight;
+        }
+        let h = hperp / hl;
+        let st = theta.sin();
+        let arc_n = |a: f64| h * a.cos() + ch * a.sin();
+        let r0 = n0 - arc_n(-theta);
+        let r1 = n1 - arc_n(theta);
+        Arc {
+            curve: Some(Curve {
+                len,
+                ch,
+                h,
+                mid,
+                theta,
+                st,
+                r0,
+                r1,
+            }),
+            ..straight
+        }
+    }
+
+    /// Point and normal at parameter `t`.
+    #[inline(always)]
+    pub fn at(&self, t: f64) -> ArcPoint {
+        let (n0, n1) = (self.n0, self.n1);
+        let lerp_n = |a: DVec3, b: DVec3| (a * (1.0 - t) + b * t).normalize_or(a);
+        let Some(k) = &self.curve else {
+            return ArcPoint {
+                p: self.p0 + self.c * t,
+                n: lerp_n(n0, n1),
+            };
+        };
+        let (len, theta, st, ch, h) = (k.len, k.theta, k.st, k.ch, k.h);
+        let psi = theta * (2.0 * t - 1.0);
+        // cos psi - cos theta = 2 sin((theta + psi)/2) sin((theta - psi)/2).
+        let x = 0.5 * len * psi.sin() / st;
+        let y = len * ((theta + psi) * 0.5).sin() * ((theta - psi) * 0.5).sin() / st;
+        let p = k.mid + ch * x + h * y;
+        // In-plane arc normal, plus the endpoints' out-of-plane residuals.
+        let arc_n = |a: f64| h * a.cos() + ch * a.sin();
+        let n = (arc_n(psi) + k.r0 * (1.0 - t) + k.r1 * t).normalize_or(lerp_n(n0, n1));
+        ArcPoint { p, n }
+    }
+}
+
 /// Point and normal at parameter `t` on the arc from `(p0, n0)` to `(p1, n1)`.
 #[inline]
 pub fn arc(p0: DVec3, n0: DVec3, p1: DVec3, n1: DVec3, t: f64) -> ArcPoint {
-    let c = p1 - p0;
-    let len = c.length();
-    let lerp_n = |a: DVec3, b: DVec3| (a * (1.0 - t) + b * t).normalize_or(a);
-    if len <= 0.0 || !len.is_finite() {
-        return ArcPoint {
-            p: p0 + c * t,
-            n: lerp_n(n0, n1),
-        };
-    }
-    let ch = c / len;
-    let s0 = (-ch.dot(n0)).clamp(-1.0, 1.0);
-    let s1 = ch.dot(n1).clamp(-1.0, 1.0);
-    let theta = (0.5 * (s0.asin() + s1.asin())).clamp(-MAX_THETA_RAD, MAX_THETA_RAD);
-    let hs = n0 + n1;
-    let hperp = hs - ch * hs.dot(ch);
-    let hl = hperp.length();
-    let mid = (p0 + p1) * 0.5;
-    if theta.abs() < 1e-9 || hl < 1e-12 {
-        return ArcPoint {
-            p: p0 + c * t,
-            n: lerp_n(n0, n1),
-        };
-    }
-    let h = hperp / hl;
-    let psi = theta * (2.0 * t - 1.0);
-    let st = theta.sin();
-    // cos psi - cos theta = 2 sin((theta + psi)/2) sin((theta - psi)/2).
-    let x = 0.5 * len * psi.sin() / st;
-    let y = len * ((theta + psi) * 0.5).sin() * ((theta - psi) * 0.5).sin() / st;
-    let p = mid + ch * x + h * y;
-    // In-plane arc normal, plus the endpoints' out-of-plane residuals.
-    let arc_n = |a: f64| h * a.cos() + ch * a.sin();
-    let r0 = n0 - arc_n(-theta);
-    let r1 = n1 - arc_n(theta);
-    let n = (arc_n(psi) + r0 * (1.0 - t) + r1 * t).normalize_or(lerp_n(n0, n1));
-    ArcPoint { p, n }
+    Arc::new(p0, n0, p1, n1).at(t)
 }
 
 /// Point at `t` on the arc edge curve.
@@ -97,6 +161,23 @@ pub fn edge_point(p0: DVec3, n0: DVec3, p1: DVec3, n1: DVec3, t: f64) -> DVec3 {
 /// barycentric `b`.
 #[inline]
 pub fn patch_point(p: &[DVec3; 3], n: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
+    patch_point_with(&side_arcs(p, n), p, n, b)
+}
+
+/// The arcs [`patch_point`] takes opposite each corner `k` (from corner
+/// `k + 1` to corner `k + 2`), to be built once per triangle.
+#[inline]
+pub fn side_arcs(p: &[DVec3; 3], n: &[DVec3; 3]) -> [Arc; 3] {
+    [0, 1, 2].map(|k| {
+        let (i, j) = ((k + 1) % 3, (k + 2) % 3);
+        Arc::new(p[i], n[i], p[j], n[j])
+    })
+}
+
+/// [`patch_point`] with the side arcs from [`side_arcs`] (bitwise the same
+/// result).
+#[inline]
+pub fn patch_point_with(arcs: &[Arc; 3], p: &[DVec3; 3], n: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
     let mut sum = DVec3::ZERO;
     for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
@@ -104,7 +185,7 @@ pub fn patch_point(p: &[DVec3; 3], n: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
         if s <= 1e-300 {
             return p[k];
         }
-        let e = arc(p[i], n[i], p[j], n[j], b[j] / s);
+        let e = arcs[k].at(b[j] / s);
         sum += arc(e.p, e.n, p[k], n[k], b[k]).p;
     }
     sum / 3.0

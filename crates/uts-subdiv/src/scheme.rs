@@ -156,6 +156,9 @@ pub struct TriCtx<'a> {
     pub reversed: [bool; 3],
     /// Which side of its edge this triangle is (0 or 1).
     pub side: [usize; 3],
+    /// The arc scheme's side arcs ([`arc::side_arcs`] of `p`, `n`), built
+    /// once per triangle; `None` evaluates them per point.
+    pub arcs: Option<[arc::Arc; 3]>,
 }
 
 impl TriCtx<'_> {
@@ -208,7 +211,10 @@ fn patch(scheme: Scheme, tri: &TriCtx, b: [f64; 3]) -> DVec3 {
             pn::patch_from_controls(&tri.p, &c, b)
         }
         Scheme::Phong => phong::patch_point(&tri.p, &tri.n, b),
-        Scheme::Arc => arc::patch_point(&tri.p, &tri.n, b),
+        Scheme::Arc => match &tri.arcs {
+            Some(a) => arc::patch_point_with(a, &tri.p, &tri.n, b),
+            None => arc::patch_point(&tri.p, &tri.n, b),
+        },
     }
 }
 
@@ -279,6 +285,7 @@ mod tests {
             edges: [&crease, &e1, &e2],
             reversed: [false, false, true],
             side: [0; 3],
+            arcs: Some(arc::side_arcs(&p, &n)),
         };
         for scheme in [Scheme::Arc, Scheme::Phong] {
             let near = interior_point(scheme, &tri, [0.5, 0.5 - 1e-9, 1e-9]);

@@ -546,7 +546,9 @@ pub(crate) fn refine(
         let pj = cdt.vertex(V::from_index(j as usize)).position();
         let m = DVec2::new(0.5 * (pi.x + pj.x), 0.5 * (pi.y + pj.y));
         let before = cdt.num_vertices();
-        let Ok(vh) = cdt.insert(Point2::new(m.x, m.y)) else {
+        // The midpoint lies on edge i-j: locating from i takes a step or
+        // two, where the last-inserted vertex may be across the domain.
+        let Ok(vh) = cdt.insert_with_hint(Point2::new(m.x, m.y), V::from_index(i as usize)) else {
             return false;
         };
         if cdt.num_vertices() == before {
