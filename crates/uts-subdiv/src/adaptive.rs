@@ -274,7 +274,10 @@ pub fn run(
         chunk_start.push(charts.len());
     }
     let n_chunks = chunk_start.len() - 1;
-    let wave = (rayon::current_num_threads() * 2).max(1);
+    // Chunks per wave: 8 per thread (2 per thread left a thread idle at
+    // the end of each wave: 1.1x the generate time on the bunny, for about
+    // 25 MB more peak memory there; docs/subdivision.md).
+    let wave = (rayon::current_num_threads() * 8).max(1);
     let mut stats = GenStats {
         cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
         charts: (0..charts.len())
