@@ -2,12 +2,26 @@
 //! folder, flush it to disk, then rename it over the destination. A crash
 //! or an error part-way leaves the old file (or none), never a truncated
 //! mesh; the temporary file is removed on error.
+//!
+//! A destination that exists and is not a regular file (`/dev/null`, a
+//! FIFO, a terminal) is written in place: renaming over it would replace
+//! the device node with a regular file (as root, `uts pack -o /dev/null`
+//! turned the machine's `/dev/null` into a file that later readers, such
+//! as cargo's rustc probe, read back as stray text).
 
 use std::io::Write;
 use std::path::Path;
 
-/// Writes `bytes` to `path` atomically (same-folder temporary + rename).
-pub(crate) fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+/// Writes `bytes` to `path` atomically (same-folder temporary + rename),
+/// or in place when `path` exists and is not a regular file.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    if let Ok(meta) = std::fs::metadata(path) {
+        if !meta.is_file() && !meta.is_dir() {
+            let mut f = std::fs::OpenOptions::new().write(true).open(path)?;
+            f.write_all(bytes)?;
+            return f.flush();
+        }
+    }
     let dir = match path.parent() {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
@@ -35,6 +49,27 @@ mod tests {
         assert_eq!(std::fs::read(&p).unwrap(), b"new contents");
         let names: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
         assert_eq!(names.len(), 1);
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_device_is_written_in_place_not_replaced() {
+        use std::os::unix::fs::FileTypeExt;
+        let null = Path::new("/dev/null");
+        if !std::fs::metadata(null).is_ok_and(|m| m.file_type().is_char_device()) {
+            eprintln!("skipped: /dev/null is not a character device on this machine");
+            return;
+        }
+        write_atomically(null, b"discarded").unwrap();
+        let t = std::fs::metadata(null).unwrap().file_type();
+        assert!(t.is_char_device(), "/dev/null was replaced: {t:?}");
+    }
+
+    #[test]
+    fn a_directory_is_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        assert!(write_atomically(dir.path(), b"x").is_err());
+        assert!(dir.path().is_dir());
     }
 
     #[test]

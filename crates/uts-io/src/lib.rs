@@ -40,6 +40,7 @@ use std::path::Path;
 
 use uts_mesh::{Mesh, MeshError};
 
+pub use atomic::write_atomically;
 pub use error::{Location, ReadError, ReadErrorKind, WriteError, WriteErrorKind};
 pub use format::{Format, PlyEncoding, WriteOptions};
 pub use gltf_read::{MAX_NODE_DEPTH, MAX_NODE_VISITS, MAX_TRIANGLES};

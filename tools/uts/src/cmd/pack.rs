@@ -133,7 +133,8 @@ pub fn print_stdout(text: &str) -> Result<(), CmdError> {
 }
 
 /// Writes `bytes` to `path` atomically (temporary file in the same folder,
-/// then rename), or to stdout for `-`.
+/// then rename; in place for a device such as `/dev/null`), or to stdout
+/// for `-`.
 pub fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CmdError> {
     if path.as_os_str() == "-" {
         let mut out = std::io::stdout().lock();
@@ -142,27 +143,8 @@ pub fn write_output(path: &Path, bytes: &[u8]) -> Result<(), CmdError> {
             .and_then(|_| out.flush())
             .map_err(|e| CmdError::Input(format!("cannot write to stdout: {e}")));
     }
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| CmdError::Input(format!("{}: not a file name", path.display())))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let res = std::fs::write(&tmp, bytes).and_then(|_| std::fs::rename(&tmp, path));
-    if let Err(e) = res {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(CmdError::Input(format!(
-            "cannot write {}: {e}",
-            path.display()
-        )));
-    }
-    Ok(())
+    uts_io::write_atomically(path, bytes)
+        .map_err(|e| CmdError::Input(format!("cannot write {}: {e}", path.display())))
 }
 
 /// Runs `uts pack`.
