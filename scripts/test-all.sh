@@ -3,9 +3,7 @@
 # cross-checks. Creates the pinned Python venv on first use.
 #   UTS_TEST_DATA=../shared/data ./scripts/test-all.sh
 set -euo pipefail
-# cargo probes rustc by piping a program into `rustc -`; under some CI
-# runners that child inherits a stdin carrying earlier build output, which
-# rustc then tries to compile. Nothing here reads stdin, so close it.
+# Nothing here reads stdin.
 exec </dev/null
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 export UTS_TEST_DATA="${UTS_TEST_DATA:-}"
@@ -15,9 +13,12 @@ cargo test --release --workspace
 if [ -d fuzz ]; then
   echo "== fuzz targets compile (cargo check)"
   # Into the workspace's target folder, whose cached rustc probe
-  # (.rustc_info.json) then serves this check too. One retry for the
-  # probe failure seen once on CI (rustc compiling stray text as its
-  # probe input), which no local run reproduced.
+  # (.rustc_info.json) then serves this check too. cargo's probe feeds
+  # `rustc -` from /dev/null; one CI run failed here because /dev/null had
+  # become a regular file holding other programs' output (an earlier
+  # `uts pack -o /dev/null` as root renamed a file over it; the writers
+  # now write devices in place). One retry, announced, for that kind of
+  # machine trouble.
   fuzz_check() { CARGO_TARGET_DIR="$PWD/target" cargo check --quiet --manifest-path fuzz/Cargo.toml; }
   fuzz_check || { echo "fuzz check failed; retrying once"; fuzz_check; }
 fi
