@@ -15,12 +15,10 @@ if [ -d fuzz ]; then
   # Into the workspace's target folder, whose cached rustc probe
   # (.rustc_info.json) then serves this check too. cargo's probe feeds
   # `rustc -` from /dev/null; one CI run failed here because /dev/null had
-  # become a regular file holding other programs' output (an earlier
-  # `uts pack -o /dev/null` as root renamed a file over it; the writers
-  # now write devices in place). One retry, announced, for that kind of
-  # machine trouble.
-  fuzz_check() { CARGO_TARGET_DIR="$PWD/target" cargo check --quiet --manifest-path fuzz/Cargo.toml; }
-  fuzz_check || { echo "fuzz check failed; retrying once"; fuzz_check; }
+  # become a regular file holding other programs' output (on our machine,
+  # an earlier `uts pack -o /dev/null` as root had renamed a file over it;
+  # the writers now write devices in place).
+  CARGO_TARGET_DIR="$PWD/target" cargo check --quiet --manifest-path fuzz/Cargo.toml
 fi
 echo "== Python cross-checks (scripts/tests)"
 venv="$(./scripts/venv.sh)"
