@@ -100,11 +100,37 @@ pub(crate) fn compact_with(
 /// A vertex given by its three `w_base`-bit coordinates relative to `lo`
 /// (a base vertex or the vertex after an escape), in `i64`.
 #[inline(always)]
-fn absolute_i64(r: &mut WordBits, lo: [i64; 3], wb: u32) -> [i64; 3] {
+pub(crate) fn absolute_i64(r: &mut WordBits, lo: [i64; 3], wb: u32) -> [i64; 3] {
     let x = lo[0] + r.get(wb) as i64;
     let y = lo[1] + r.get(wb) as i64;
     let z = lo[2] + r.get(wb) as i64;
     [x, y, z]
+}
+
+/// A base vertex given by reference: `word` is the peeked word at its flag
+/// bit `1`, then `1 k:2` (near: `last + NEAR_DELTAS[k]`) or `0 i:w_index`
+/// (explicit). Consumes the reference, updates `last` and returns the
+/// list slot, which must be one of the `n` vertices decoded so far.
+#[inline(always)]
+pub(crate) fn base_reference(
+    r: &mut WordBits,
+    word: u64,
+    last: &mut i64,
+    wi: u32,
+    n: usize,
+) -> Result<usize, Fallback> {
+    let idx = if word & 2 != 0 {
+        r.skip(4);
+        *last + NEAR_DELTAS[((word >> 2) & 3) as usize]
+    } else {
+        r.skip(2 + wi);
+        ((word >> 2) & mask(wi)) as i64
+    };
+    *last = idx;
+    match usize::try_from(idx) {
+        Ok(i) if i < n => Ok(i),
+        _ => Err(Fallback),
+    }
 }
 
 /// `x` if `c`, else `y`, component by component (kept in registers; a
@@ -165,18 +191,7 @@ fn compact_narrow<const WR: u32>(
         for v in &mut base {
             let word = r.peek();
             *v = if word & 1 == 1 {
-                let idx = if word & 2 != 0 {
-                    r.skip(4);
-                    last + NEAR_DELTAS[((word >> 2) & 3) as usize]
-                } else {
-                    r.skip(2 + wi);
-                    ((word >> 2) & mask(wi)) as i64
-                };
-                last = idx;
-                match usize::try_from(idx) {
-                    Ok(i) if i < n => list[i],
-                    _ => return Err(Fallback),
-                }
+                list[base_reference(&mut r, word, &mut last, wi, n)?]
             } else {
                 r.skip(1);
                 let p = point(absolute_i64(&mut r, lo, wb));

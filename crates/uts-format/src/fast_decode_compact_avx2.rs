@@ -55,6 +55,7 @@ use std::arch::x86_64::*;
 
 use crate::block::{BlockContext, BlockStats};
 use crate::fast_decode::{mask, point, strip_len, Fallback, WordBits};
+use crate::fast_decode_compact::{absolute_i64, base_reference};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::profile_compact::NEAR_DELTAS;
 
@@ -146,12 +147,7 @@ pub(crate) unsafe fn compact(
     let mut last: i64 = 0;
     let mut n = 0usize;
     let (mut done, mut escapes) = (0usize, 0u32);
-    let absolute = |r: &mut WordBits| {
-        let x = lo_box[0] + r.get(wb) as i64;
-        let y = lo_box[1] + r.get(wb) as i64;
-        let z = lo_box[2] + r.get(wb) as i64;
-        point([x, y, z])
-    };
+    let absolute = |r: &mut WordBits| point(absolute_i64(r, lo_box, wb));
     while done < total {
         let len = strip_len(&mut r, ctx, total - done)?;
         stats.strips += 1;
@@ -159,19 +155,10 @@ pub(crate) unsafe fn compact(
         for v in &mut base {
             let word = r.peek();
             *v = if word & 1 == 1 {
-                let idx = if word & 2 != 0 {
-                    r.skip(4);
-                    last + NEAR_DELTAS[((word >> 2) & 3) as usize]
-                } else {
-                    r.skip(2 + wi);
-                    ((word >> 2) & mask(wi)) as i64
-                };
-                last = idx;
-                match usize::try_from(idx) {
-                    // SAFETY: `i < n <= 3 total`, a slot of the list.
-                    Ok(i) if i < n => _mm_loadu_si128(lp.add(16 * i).cast()),
-                    _ => return Err(Fallback),
-                }
+                let i = base_reference(&mut r, word, &mut last, wi, n)?;
+                // SAFETY: `i < n <= 3 total` (checked by `base_reference`),
+                // a slot of the list.
+                _mm_loadu_si128(lp.add(16 * i).cast())
             } else {
                 r.skip(1);
                 let p = vec(absolute(&mut r));
