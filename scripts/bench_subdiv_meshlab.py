@@ -31,12 +31,16 @@ def meshlab_refine(path, lmax, filt="meshing_surface_subdivision_midpoint", max_
     ms = ml.MeshSet()
     ms.load_new_mesh(path)
     ms.meshing_merge_close_vertices()
-    t = time.perf_counter()
+    # Only the filter calls are timed: the longest-edge check between them
+    # (numpy, over every edge) decides when to stop, which a user who knows
+    # the iteration count would not pay, so it is not counted against MeshLab.
+    dt = 0.0
     it = 0
     while longest_edge(ms.current_mesh()) > lmax and it < max_iter:
+        t = time.perf_counter()
         getattr(ms, filt)(iterations=1, threshold=ml.PureValue(lmax), **kw)
+        dt += time.perf_counter() - t
         it += 1
-    dt = time.perf_counter() - t
     return ms, dt, it
 
 
