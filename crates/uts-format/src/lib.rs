@@ -34,6 +34,7 @@ mod fast_decode_compact_avx2;
 mod fast_decode_paper;
 #[cfg(target_arch = "x86_64")]
 mod fast_decode_paper_avx2;
+pub mod fast_decode_visit;
 pub mod header;
 pub mod index;
 pub mod lattice;
@@ -51,6 +52,7 @@ pub use block::{BlockStats, BlockWidths, DecodedBlock};
 pub use decoder::BlockReader;
 pub use encoder::{EncodeSummary, Encoder};
 pub use error::FormatError;
+pub use fast_decode_visit::{IndexedStrips, StripVisitor, Visited};
 pub use header::{Header, Profile, Transport, ViewRecord};
 pub use index::IndexedReader;
 pub use lattice::{Lattice, LatticePoint, LatticeTriangle};

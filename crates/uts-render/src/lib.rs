@@ -41,6 +41,7 @@ pub mod image_out;
 pub mod normal_code;
 pub mod options;
 pub mod paper;
+pub mod paper_strips;
 pub mod quantize;
 pub mod reference;
 pub mod renderer;
@@ -57,5 +58,7 @@ pub use counters::Counters;
 pub use cull::{BlockBounds, NormalCone};
 pub use frame::{Frame, Hit};
 pub use options::{FaceCulling, Method, RenderOptions, Subdivision, Supersample};
-pub use renderer::{render_triangles, Fetched, RenderError, RenderStats, Rendered, StreamRenderer};
+pub use renderer::{
+    render_triangles, FetchBuffers, Fetched, RenderError, RenderStats, Rendered, StreamRenderer,
+};
 pub use transform::{LatticeBox, LatticeView};

@@ -100,6 +100,17 @@ pub fn draw_block(
     subdivision: Subdivision,
     c: &mut Counters,
 ) {
+    match block_class(view, bbox) {
+        (true, true) => kernel::<true, true>(view, fb, tris, culling, subdivision, c),
+        (true, false) => kernel::<true, false>(view, fb, tris, culling, subdivision, c),
+        _ => kernel::<false, false>(view, fb, tris, culling, subdivision, c),
+    }
+}
+
+/// Whether a block with vertices in `bbox` lies in the scene box
+/// (`inside`), and whether its plane normals fit `i32` and its back-face
+/// dot products `i64` (`small`); see [`draw_block`].
+pub(crate) fn block_class(view: &LatticeView, bbox: &LatticeBox) -> (bool, bool) {
     let inside = view.scene.contains_box(bbox);
     let ext = (0..3)
         .map(|a| bbox.max[a] as i64 - bbox.min[a] as i64)
@@ -110,11 +121,7 @@ pub fn draw_block(
     let n_bound = 2.0 * (ext as f64).powi(2);
     let r_bound = (view.max_offset_lsb(bbox) + 1) as f64 * (1u64 << DEPTH_FRAC_BITS) as f64;
     let small = n_bound < (1u64 << 31) as f64 && 3.0 * n_bound * r_bound < (1u64 << 62) as f64;
-    match (inside, small) {
-        (true, true) => kernel::<true, true>(view, fb, tris, culling, subdivision, c),
-        (true, false) => kernel::<true, false>(view, fb, tris, culling, subdivision, c),
-        _ => kernel::<false, false>(view, fb, tris, culling, subdivision, c),
-    }
+    (inside, small)
 }
 
 /// How `t` continues the strip of `prev`: `(bc, ca)`, `bc` when `t = [c,
@@ -230,12 +237,23 @@ thread_local! {
 /// clamped, and then recomputed.
 #[inline(always)]
 fn split_vertex(view: &LatticeView, v: &VertexOut, i: usize, q: &LatticePoint) -> Vp {
-    let (nz, ny) = (v.nz[i], v.ny[i]);
+    split_vertex_of(view, [v.z[i], v.y[i], v.e[i]], (v.nz[i], v.ny[i]), q)
+}
+
+/// [`split_vertex`] from the values themselves: `[z', y', e']` and the
+/// (clamped) pointers of lattice point `q`.
+#[inline(always)]
+pub(crate) fn split_vertex_of(
+    view: &LatticeView,
+    [z, y, e]: [i64; 3],
+    (nz, ny): (i32, i32),
+    q: &LatticePoint,
+) -> Vp {
     const C: i32 = 1 << 30;
     let fx = VertexFx {
-        z: v.z[i],
-        y: v.y[i],
-        e: v.e[i],
+        z,
+        y,
+        e,
         r: view.relative(q),
     };
     if nz.abs() < C && ny.abs() < C {
@@ -536,7 +554,7 @@ fn vertex_list(
 /// Stage 3's vertex nearest the screen (smallest `e`), with the tie rule of
 /// `sierpinski.rs`: the first of equal values, corner 2 before corner 1.
 #[inline(always)]
-fn nearest_corner(ea: i64, eb: i64, ec: i64) -> usize {
+pub(crate) fn nearest_corner(ea: i64, eb: i64, ec: i64) -> usize {
     if ea <= eb {
         if ea <= ec {
             0

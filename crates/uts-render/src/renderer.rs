@@ -13,7 +13,7 @@ use std::time::Instant;
 use rayon::prelude::*;
 use serde::Serialize;
 use thiserror::Error;
-use uts_format::{Lattice, LatticeTriangle};
+use uts_format::{IndexedStrips, Lattice, LatticeTriangle};
 
 use crate::camera::{Camera, CameraError, RayGrid};
 use crate::counters::Counters;
@@ -23,6 +23,7 @@ use crate::frame::Frame;
 use crate::framebuffer::FrameBuffer;
 use crate::options::{FaceCulling, Method, RenderOptions};
 use crate::paper;
+use crate::paper_strips;
 use crate::reference::Reference;
 use crate::transform::{LatticeBox, LatticeView, RangeError};
 
@@ -95,12 +96,28 @@ pub struct RenderStats {
 /// a block.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Fetched {
-    /// Decoded into the thread's buffer; its bounds when known (then the
+    /// Decoded into the thread's triangle buffer
+    /// ([`FetchBuffers::triangles`]); its bounds when known (then the
     /// renderer culls by them first).
     Decoded(Option<BlockBounds>),
+    /// Decoded as a vertex list and corner indices into
+    /// [`FetchBuffers::strips`] (the fused paper path,
+    /// [`crate::paper_strips`]), with its bounds (whose box must be the
+    /// exact box of its vertices).
+    Strips(BlockBounds),
     /// Not decoded: its stored bounds, which the renderer's `keep` test
     /// rejected, and its triangle count.
     Culled(BlockBounds, u64),
+}
+
+/// A thread's block buffers for [`StreamRenderer::render_parallel`]'s
+/// fetch, kept between blocks (their capacity is reused).
+#[derive(Default)]
+pub struct FetchBuffers {
+    /// A block as triangles ([`Fetched::Decoded`]).
+    pub triangles: Vec<LatticeTriangle>,
+    /// A block as a vertex list and corner indices ([`Fetched::Strips`]).
+    pub strips: IndexedStrips,
 }
 
 /// One thread's share of a parallel frame.
@@ -257,9 +274,11 @@ impl StreamRenderer {
     /// fetching (decoding) its next block itself and drawing it at once,
     /// while it is in the thread's cache: `init` makes a thread's fetch
     /// state (e.g. an open file with its own index), `fetch(state, i,
-    /// tris, keep)` puts block `i`'s triangles into `tris` (a buffer kept
+    /// bufs, keep)` puts block `i`'s triangles into `bufs.triangles` (kept
     /// per thread, so its capacity is reused) and returns
-    /// [`Fetched::Decoded`] with its bounds, or, when its stored bounds are
+    /// [`Fetched::Decoded`] with its bounds, or its vertex list and
+    /// indices into `bufs.strips` and returns [`Fetched::Strips`], or,
+    /// when its stored bounds are
     /// known before decoding and `keep(bounds)` is false (the block is
     /// culled, [`crate::cull::cull_block`]), may skip the decode and return
     /// [`Fetched::Culled`]. Memory: the frame buffer
@@ -274,7 +293,7 @@ impl StreamRenderer {
         F: Fn(
                 &mut S,
                 usize,
-                &mut Vec<LatticeTriangle>,
+                &mut FetchBuffers,
                 &dyn Fn(&BlockBounds) -> bool,
             ) -> Result<Fetched, E>
             + Sync,
@@ -298,17 +317,22 @@ impl StreamRenderer {
                 let cpu0 = thread_cpu_s();
                 let mut state = init()?;
                 let mut t = Tally::default();
-                let mut tris = Vec::new();
+                let mut bufs = FetchBuffers::default();
                 loop {
                     let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                     if i >= count {
                         break;
                     }
                     let t1 = Instant::now();
-                    let fetched = fetch(&mut state, i, &mut tris, &keep)?;
+                    let fetched = fetch(&mut state, i, &mut bufs, &keep)?;
                     let t2 = Instant::now();
                     match fetched {
-                        Fetched::Decoded(bounds) => this.draw_here(&tris, bounds.as_ref(), &mut t),
+                        Fetched::Decoded(bounds) => {
+                            this.draw_here(&bufs.triangles, bounds.as_ref(), &mut t)
+                        }
+                        Fetched::Strips(bounds) => {
+                            this.draw_strips_here(&bufs.strips, &bounds, &mut t)
+                        }
                         Fetched::Culled(b, n) => this.count_culled(&b, n, &mut t),
                     }
                     t.decode_s += (t2 - t1).as_secs_f64();
@@ -365,6 +389,32 @@ impl StreamRenderer {
             None => {
                 debug_assert!(false, "a fetch skipped a block that is not culled");
                 t.culled_view += 1
+            }
+        }
+    }
+
+    /// [`StreamRenderer::draw_here`] for a block given as a vertex list
+    /// and corner indices: `paper` draws it by [`paper_strips::draw_strips`],
+    /// `exact` from its triangles.
+    fn draw_strips_here(&self, s: &IndexedStrips, b: &BlockBounds, t: &mut Tally) {
+        if self.opts.method != Method::Paper {
+            return self.draw_here(&s.triangles(), Some(b), t);
+        }
+        let n = s.corners().len() as u64;
+        t.blocks += 1;
+        t.streamed += n;
+        debug_assert!(
+            bounds_hold(&s.triangles(), b),
+            "a vertex lies outside the block's bounds"
+        );
+        match cull_block(&self.view, b, self.opts.culling == FaceCulling::Back) {
+            Some(Culled::View) => t.culled_view += 1,
+            Some(Culled::Facing) => t.culled_facing += 1,
+            None => {
+                let (view, fb, opts) = (&self.view, &self.fb, self.opts);
+                let c = &mut t.counters;
+                c.triangles += n;
+                paper_strips::draw_strips(view, fb, s, opts.culling, opts.subdivision, c);
             }
         }
     }

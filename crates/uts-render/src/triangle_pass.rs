@@ -87,15 +87,119 @@ fn run_any(
     counts: &mut [u64; 8],
     hits: &mut [u64],
 ) {
-    let n = tris.len().min(idx.len()).min(out.len());
+    let n = tris.len().min(idx.len());
+    let tris = &tris[..n];
+    classify(
+        view,
+        &idx[..n],
+        &v.nzy,
+        |k, _| tris[k],
+        cull_back,
+        out,
+        counts,
+        hits,
+    );
+}
+
+/// [`run`] for triangles given as indices into a vertex list (`points`,
+/// `[x, y, z, _]` each, at least as long as `nzy`) whose pointer words are
+/// `nzy`. Indices must be below `nzy.len()` for the result to mean
+/// anything (larger ones read its last entry).
+#[allow(clippy::too_many_arguments)]
+pub fn run_indexed(
+    view: &LatticeView,
+    points: &[[i32; 4]],
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu_features::has_avx512() {
+            // SAFETY: the CPU has every feature `run_indexed_avx512` is
+            // compiled for (F, DQ, VL, BW), checked just above.
+            unsafe { run_indexed_avx512(view, points, idx, nzy, cull_back, out, counts, hits) };
+            return;
+        }
+    }
+    run_indexed_any(view, points, idx, nzy, cull_back, out, counts, hits);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn run_indexed_avx512(
+    view: &LatticeView,
+    points: &[[i32; 4]],
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    run_indexed_any(view, points, idx, nzy, cull_back, out, counts, hits);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn run_indexed_any(
+    view: &LatticeView,
+    points: &[[i32; 4]],
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    let points = &points[..nzy.len()];
+    let corner = |i: usize| {
+        let p = points[i];
+        [p[0], p[1], p[2]]
+    };
+    classify(
+        view,
+        idx,
+        nzy,
+        |_, [ia, ib, ic]| [corner(ia), corner(ib), corner(ic)],
+        cull_back,
+        out,
+        counts,
+        hits,
+    );
+}
+
+/// The body of [`run`] and [`run_indexed`]: triangle `k`'s corners are
+/// `tri(k, [ia, ib, ic])` (its indices, each at most `nzy.len() - 1`).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn classify(
+    view: &LatticeView,
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    tri: impl Fn(usize, [usize; 3]) -> LatticeTriangle,
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    let n = idx.len().min(out.len());
+    let Some(last) = nzy.len().checked_sub(1) else {
+        hits.iter_mut().for_each(|w| *w = 0);
+        return;
+    };
     let (w, h) = (view.width as i32, view.height as i32);
     let hi = view.h_i;
     let hf = view.h_frac_fx;
     for k in 0..n {
-        let t = &tris[k];
-        let [ia, ib, ic, _] = idx[k].map(|i| i as usize & (crate::vertex_pass::MAX_VERTICES - 1));
+        let [ia, ib, ic, _] = idx[k].map(|i| (i as usize).min(last));
+        let t = &tri(k, [ia, ib, ic]);
         // Both pointers and the near flag in one word per corner.
-        let (pa, pb, pc) = (v.nzy[ia], v.nzy[ib], v.nzy[ic]);
+        let (pa, pb, pc) = (nzy[ia], nzy[ib], nzy[ic]);
         let (za, zb, zc) = (pa as u32 as i32, pb as u32 as i32, pc as u32 as i32);
         let (ya, yb, yc) = ((pa >> 32) as i32, (pb >> 32) as i32, (pc >> 32) as i32);
         let u = [

@@ -103,6 +103,67 @@ unsafe fn run_avx512<const INSIDE: bool>(
 
 #[inline(always)]
 fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: &mut VertexOut) {
+    let n = n.min(MAX_VERTICES);
+    run_slices::<INSIDE>(
+        view,
+        &q.p[..n],
+        VertexCols {
+            z: &mut out.z[..n],
+            y: &mut out.y[..n],
+            e: &mut out.e[..n],
+            nz: &mut out.nz[..n],
+            ny: &mut out.ny[..n],
+            nzy: &mut out.nzy[..n],
+        },
+    );
+}
+
+/// The output columns of one run of [`run_slices`] (each at least as long
+/// as its input): the fields of [`VertexOut`], borrowed.
+pub struct VertexCols<'a> {
+    /// `z'`.
+    pub z: &'a mut [i64],
+    /// `y'`.
+    pub y: &'a mut [i64],
+    /// `e'`, or `i64::MIN` outside the scene box.
+    pub e: &'a mut [i64],
+    /// `N_Z`, clamped.
+    pub nz: &'a mut [i32],
+    /// `N_Y`, clamped.
+    pub ny: &'a mut [i32],
+    /// Both pointers and the near flag (see [`VertexOut::nzy`]).
+    pub nzy: &'a mut [u64],
+}
+
+/// [`run`] over a vertex slice of any length into borrowed columns (the
+/// `paper` path over a block's whole vertex list, paper.rs).
+pub fn run_cols<const INSIDE: bool>(view: &LatticeView, q: &[[i32; 4]], out: VertexCols<'_>) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu_features::has_avx512() {
+            // SAFETY: the CPU has every feature `run_cols_avx512` is
+            // compiled for (F, DQ, VL, BW), checked just above.
+            unsafe { run_cols_avx512::<INSIDE>(view, q, out) };
+            return;
+        }
+    }
+    run_slices::<INSIDE>(view, q, out);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+unsafe fn run_cols_avx512<const INSIDE: bool>(
+    view: &LatticeView,
+    q: &[[i32; 4]],
+    out: VertexCols<'_>,
+) {
+    run_slices::<INSIDE>(view, q, out);
+}
+
+/// Stage 1 and the pointers of every vertex of `qp` into `out`.
+#[inline(always)]
+fn run_slices<const INSIDE: bool>(view: &LatticeView, qp: &[[i32; 4]], out: VertexCols<'_>) {
+    let n = qp.len();
     let c = view;
     let (w1, h1, e_near) = (view.width - 1, view.height - 1, view.e_near);
     // All-ones when `W - 1` (`H - 1`) is odd, and its half.
@@ -116,7 +177,6 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
         s.max[2].wrapping_sub(z0) as u32,
     );
     let mut any_big = false;
-    let qp = &q.p[..n];
     let (oz, oy) = (&mut out.z[..n], &mut out.y[..n]);
     let (oe, onz, ony) = (&mut out.e[..n], &mut out.nz[..n], &mut out.ny[..n]);
     let onzy = &mut out.nzy[..n];

@@ -3,12 +3,12 @@
 //! Every test prints its figures (run with `--nocapture` to see them).
 
 use glam::{DVec3, Vec3};
-use uts_format::{Lattice, LatticeTriangle};
+use uts_format::{IndexedStrips, Lattice, LatticeTriangle};
 use uts_mesh::{procedural, Mesh};
 use uts_render::quantize::quantize_mesh;
 use uts_render::{
-    compare, render_triangles, Accuracy, BlockBounds, Camera, FaceCulling, Fetched, LatticeBox,
-    Method, NormalCone, RenderOptions, Rendered, StreamRenderer, Supersample,
+    compare, render_triangles, Accuracy, BlockBounds, Camera, FaceCulling, FetchBuffers, Fetched,
+    LatticeBox, Method, NormalCone, RenderOptions, Rendered, StreamRenderer, Supersample,
 };
 
 const W: u32 = 160;
@@ -461,16 +461,25 @@ fn parallel_decode_and_draw_equals_the_sequential_stream() {
                     p.render_parallel(
                         n,
                         || Ok::<(), ()>(()),
-                        |_,
-                         i,
-                         out: &mut Vec<LatticeTriangle>,
-                         keep: &dyn Fn(&BlockBounds) -> bool| {
+                        |_, i, out: &mut FetchBuffers, keep: &dyn Fn(&BlockBounds) -> bool| {
                             let (tris, b) = &blocks[(i * 7) % n];
                             if skip && !keep(b) {
                                 return Ok(Fetched::Culled(*b, tris.len() as u64));
                             }
-                            out.clear();
-                            out.extend_from_slice(tris);
+                            if i % 2 == 1 {
+                                // Every other block as a vertex list and
+                                // corner indices (three per triangle).
+                                let pts = tris.iter().flatten().map(|p| [p[0], p[1], p[2], 0]);
+                                let corners = (0..tris.len() as u16)
+                                    .map(|k| [3 * k, 3 * k + 1, 3 * k + 2, 0]);
+                                out.strips =
+                                    IndexedStrips::from_parts(pts.collect(), corners.collect())
+                                        .expect("valid indices");
+                                out.strips.bbox_lsb = [b.bbox.min, b.bbox.max];
+                                return Ok(Fetched::Strips(*b));
+                            }
+                            out.triangles.clear();
+                            out.triangles.extend_from_slice(tris);
                             Ok(Fetched::Decoded(Some(*b)))
                         },
                     )

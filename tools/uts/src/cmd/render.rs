@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use uts_format::{BlockReader, IndexedReader, Lattice, LatticeTriangle};
+use uts_format::{BlockReader, IndexedReader, Lattice, LatticeTriangle, StripVisitor, Visited};
 use uts_render::image_out::{write_depth_png, write_rgb_png};
 use uts_render::quantize::quantize_mesh;
 use uts_render::shade::{depth_image, normal_image, shade};
@@ -381,15 +381,26 @@ fn render_pass(
                                     .map_err(|e| CmdError::Input(format!("{label}: {e}")))
                             })
                             .map(|reader| {
+                                // `paper` on a paper-profile file: blocks
+                                // decode straight into the renderer's
+                                // vertex list, through a second handle
+                                // (the index reader stays for blocks the
+                                // visitor cannot prove valid: it gives
+                                // their triangles or the typed error).
+                                let visitor = (opts.method == Method::Paper)
+                                    .then(|| File::open(&path).ok())
+                                    .flatten()
+                                    .and_then(|f| StripVisitor::new(&reader, f));
                                 // Blocks are read by exact-size `read`s on
                                 // the bare file (no copy through a buffer).
                                 (
                                     reader.map_reader(BufReader::into_inner),
                                     uts_format::DecodedBlock::empty(),
+                                    visitor,
                                 )
                             })
                     },
-                    |(reader, b), i, tris, keep| {
+                    |(reader, b, visitor), i, bufs, keep| {
                         // A block culled by its stored bounds is read and
                         // checksummed but not decoded; any other decodes
                         // into the thread's reused block, then trades
@@ -407,6 +418,25 @@ fn render_pass(
                                     cos_half_angle: cone.cos_half_angle,
                                 }),
                             };
+                        if let Some(v) = visitor {
+                            let s = &mut bufs.strips;
+                            let visited = v.block_unless(i as u32, s, |bbox, cone| {
+                                !keep(&bounds_of(bbox, cone))
+                            });
+                            let n = reader.block_triangles(i as u32).unwrap_or(0);
+                            let bounds = bounds_of(&s.bbox_lsb, &s.normal_cone);
+                            match visited {
+                                Visited::Decoded => {
+                                    largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
+                                    return Ok(Fetched::Strips(bounds));
+                                }
+                                Visited::Culled(n) => {
+                                    largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
+                                    return Ok(Fetched::Culled(bounds, n));
+                                }
+                                Visited::Fallback => {}
+                            }
+                        }
                         let decoded = reader
                             .block_into_unless(i as u32, b, |bbox, cone| {
                                 !keep(&bounds_of(bbox, cone))
@@ -418,7 +448,7 @@ fn render_pass(
                         if !decoded {
                             return Ok(Fetched::Culled(bounds, n));
                         }
-                        std::mem::swap(&mut b.triangles, tris);
+                        std::mem::swap(&mut b.triangles, &mut bufs.triangles);
                         Ok(Fetched::Decoded(Some(bounds)))
                     },
                 )?;

@@ -1,0 +1,817 @@
+//! A paper-profile block decoded straight into the form a streaming
+//! renderer consumes: its vertex list and, per triangle, three indices
+//! into it ([`IndexedStrips`]), instead of three lattice points per
+//! triangle. A strip's base triangle adds three vertices and every
+//! following record one (its new vertex, or an escape's absolute vertex);
+//! the record's control bit picks the shared edge from the previous
+//! triangle's indices (`[c, b, v]` for `BC`, `[a, c, v]` for `CA`,
+//! [`crate::strip::next_triangle`]), so the renderer does not have to find
+//! the strip structure again by comparing points.
+//!
+//! [`StripVisitor`] reads blocks of a raw file through the block index
+//! like [`crate::IndexedReader::block_into_unless`] and accepts exactly
+//! the blocks that path decodes, with the same triangles
+//! (`visit_equals_the_block_decoder`, property-tested): the record header
+//! is parsed and range-checked by the same function, the checksum and the
+//! triangle count against the index are checked before the payload is
+//! used, and the decoder makes the fast paper decoder's checks (strip
+//! lengths, escapes, the padding, the exact box against the stored one).
+//! It reports no errors of its own: whatever it cannot prove valid (a bad
+//! header, a checksum or I/O failure, an escape with non-zero `dy`, `dz`,
+//! a block of more than 65,536 vertices, a payload the fast decoder would
+//! hand to the checked one) is [`Visited::Fallback`], and the caller reads
+//! the block through [`crate::IndexedReader`] again, which gives the
+//! triangles or the precise typed error.
+//!
+//! The decoder is the portable fast decoder's loop (one 64-bit load per
+//! record, the component width a compile-time constant) with one vertex
+//! store and one index store per record instead of a triangle's three
+//! points.
+
+use std::io::{Read, Seek, SeekFrom};
+
+use crate::bits::PAD_BYTES;
+use crate::block::{check_record_crc, BlockContext, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK};
+use crate::decoder::read_payload_into;
+use crate::fast_decode::{dispatch_width, finish_end, point, sext, strip_len, Fallback, WordBits};
+use crate::fast_decode_paper::{kernel, Kernel};
+use crate::header::{Header, Profile};
+use crate::index::IndexedReader;
+use crate::lattice::{LatticePoint, LatticeTriangle};
+use crate::normal_cone::NormalCone;
+use crate::trailer::{IndexEntry, Totals};
+
+/// Most vertices an [`IndexedStrips`] block holds (indices are `u16`).
+pub const MAX_STRIP_VERTICES: usize = 1 << 16;
+
+/// A block as a vertex list and corner indices (see the module docs).
+#[derive(Clone, Debug)]
+pub struct IndexedStrips {
+    /// The vertices `[x, y, z, _]` (the fourth lane unspecified); only
+    /// the first `n_points` are this block's (the rest is reused
+    /// capacity).
+    points: Vec<[i32; 4]>,
+    n_points: usize,
+    /// Per triangle: the indices of corners 0, 1, 2 into the vertex list,
+    /// and a zero.
+    corners: Vec<[u16; 4]>,
+    /// The block's stored (exact) box, `[min, max]` in lattice units.
+    pub bbox_lsb: [[i32; 3]; 2],
+    /// The block's stored normal cone.
+    pub normal_cone: NormalCone,
+}
+
+impl Default for IndexedStrips {
+    fn default() -> Self {
+        IndexedStrips::new()
+    }
+}
+
+impl IndexedStrips {
+    /// An empty block.
+    pub fn new() -> IndexedStrips {
+        IndexedStrips {
+            points: Vec::new(),
+            n_points: 0,
+            corners: Vec::new(),
+            bbox_lsb: [[0; 3]; 2],
+            normal_cone: NormalCone::ALL,
+        }
+    }
+
+    /// The vertex list, `[x, y, z, _]` each (the fourth lane is
+    /// unspecified).
+    pub fn points(&self) -> &[[i32; 4]] {
+        &self.points[..self.n_points]
+    }
+
+    /// Per triangle, the indices of its corners 0, 1, 2 into
+    /// [`IndexedStrips::points`] (every index is below its length), and a
+    /// zero.
+    pub fn corners(&self) -> &[[u16; 4]] {
+        &self.corners
+    }
+
+    /// Triangle `k` as lattice points.
+    pub fn triangle(&self, k: usize) -> LatticeTriangle {
+        let p = self.points();
+        let [a, b, c, _] = self.corners[k];
+        let q = |i: u16| {
+            let v = p[i as usize];
+            [v[0], v[1], v[2]]
+        };
+        [q(a), q(b), q(c)]
+    }
+
+    /// A block from its vertex list and corner indices (`[ia, ib, ic, 0]`
+    /// per triangle), with the exact box of the points and the cone of
+    /// every direction; `None` when an index is not below the number of
+    /// points, a fourth entry is not zero, or there are more than
+    /// [`MAX_STRIP_VERTICES`] points. For tests and tools: the decoder
+    /// ([`StripVisitor`]) fills blocks itself.
+    pub fn from_parts(points: Vec<[i32; 4]>, corners: Vec<[u16; 4]>) -> Option<IndexedStrips> {
+        let n = points.len();
+        let ok = n <= MAX_STRIP_VERTICES
+            && corners
+                .iter()
+                .all(|c| c[3] == 0 && c[..3].iter().all(|&i| (i as usize) < n));
+        if !ok {
+            return None;
+        }
+        let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
+        for p in &points {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        Some(IndexedStrips {
+            n_points: n,
+            points: points.into_iter().map(|p| [p[0], p[1], p[2], 0]).collect(),
+            corners,
+            bbox_lsb: [lo, hi],
+            normal_cone: NormalCone::ALL,
+        })
+    }
+
+    /// Every triangle as lattice points, in order.
+    pub fn triangles(&self) -> Vec<LatticeTriangle> {
+        (0..self.corners.len()).map(|k| self.triangle(k)).collect()
+    }
+
+    fn clear(&mut self) {
+        self.n_points = 0;
+        self.corners.clear();
+    }
+}
+
+/// What [`StripVisitor::block_unless`] did with a block.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Visited {
+    /// Decoded into the [`IndexedStrips`].
+    Decoded,
+    /// Its verified stored bounds were skipped: not decoded; its triangle
+    /// count (the [`IndexedStrips`] gets the box and cone, no triangles).
+    Culled(u64),
+    /// Not proved valid here: read it through [`IndexedReader`] instead.
+    Fallback,
+}
+
+/// Reads paper-profile blocks of a raw file as [`IndexedStrips`] (see the
+/// module docs), through the index of an open [`IndexedReader`].
+pub struct StripVisitor<R: Read + Seek> {
+    r: R,
+    header: Header,
+    index: Vec<IndexEntry>,
+    totals: Totals,
+    payload: Vec<u8>,
+}
+
+impl<R: Read + Seek> StripVisitor<R> {
+    /// A visitor reading through `r` (the same file as `ir`'s, e.g. opened
+    /// once more), with `ir`'s header and index; `None` unless the file's
+    /// profile is `paper`.
+    pub fn new<Q: Read + Seek>(ir: &IndexedReader<Q>, r: R) -> Option<StripVisitor<R>> {
+        (ir.header().profile == Profile::Paper).then(|| StripVisitor {
+            r,
+            header: ir.header().clone(),
+            index: ir.index().to_vec(),
+            totals: ir.totals(),
+            payload: Vec::new(),
+        })
+    }
+
+    /// Reads block `i`; unless `skip` (given the verified stored box and
+    /// normal cone) says it is not needed, decodes it into `out`. Accepts
+    /// what [`IndexedReader::block_into_unless`] accepts, or says
+    /// [`Visited::Fallback`].
+    pub fn block_unless(
+        &mut self,
+        i: u32,
+        out: &mut IndexedStrips,
+        skip: impl FnOnce(&[[i32; 3]; 2], &NormalCone) -> bool,
+    ) -> Visited {
+        match self.try_block(i, out, skip) {
+            Ok(v) => v,
+            Err(Fallback) => Visited::Fallback,
+        }
+    }
+
+    fn try_block(
+        &mut self,
+        i: u32,
+        out: &mut IndexedStrips,
+        skip: impl FnOnce(&[[i32; 3]; 2], &NormalCone) -> bool,
+    ) -> Result<Visited, Fallback> {
+        let e = *self.index.get(i as usize).ok_or(Fallback)?;
+        let want = self
+            .index
+            .get(i as usize + 1)
+            .map_or(self.totals.triangles, |n| n.first_triangle)
+            .checked_sub(e.first_triangle)
+            .ok_or(Fallback)?;
+        self.r
+            .seek(SeekFrom::Start(e.offset))
+            .map_err(|_| Fallback)?;
+        let mut rh = [0u8; BLOCK_HEADER_BYTES];
+        self.r.read_exact(&mut rh).map_err(|_| Fallback)?;
+        if rh[0] != TAG_BLOCK {
+            return Err(Fallback);
+        }
+        let parsed = RecordHeader::parse(&self.header, &rh, i, e.offset).map_err(|_| Fallback)?;
+        read_payload_into(
+            &mut self.r,
+            parsed.payload_bytes,
+            e.offset + BLOCK_HEADER_BYTES as u64,
+            &mut self.payload,
+        )
+        .map_err(|_| Fallback)?;
+        check_record_crc(&parsed, &rh, &self.payload, i, e.offset).map_err(|_| Fallback)?;
+        if parsed.triangle_count as u64 != want {
+            return Err(Fallback);
+        }
+        out.bbox_lsb = parsed.bbox;
+        out.normal_cone = NormalCone::from_stored(parsed.axis_q, parsed.cos_q);
+        out.clear();
+        if skip(&parsed.bbox, &out.normal_cone) {
+            return Ok(Visited::Culled(want));
+        }
+        let len = self.payload.len();
+        self.payload.extend_from_slice(&[0u8; PAD_BYTES]);
+        let ctx = BlockContext {
+            triangle_count: parsed.triangle_count,
+            bbox: parsed.bbox,
+            widths: parsed.widths,
+        };
+        let h = &self.header;
+        decode_paper(
+            h.n_vertex,
+            h.paper_offset_bits,
+            &ctx,
+            &self.payload,
+            len,
+            out,
+        )?;
+        Ok(Visited::Decoded)
+    }
+}
+
+/// Decodes a paper payload (`buf` padded, `len_bytes` payload bytes) into
+/// `out`, or [`Fallback`] when the fast paper decoder would not accept it
+/// (or it has more than [`MAX_STRIP_VERTICES`] vertices; then `out` is
+/// left empty).
+pub(crate) fn decode_paper(
+    n_vertex: u32,
+    offset_bits: u32,
+    ctx: &BlockContext,
+    buf: &[u8],
+    len_bytes: usize,
+    out: &mut IndexedStrips,
+) -> Result<(), Fallback> {
+    if !(2..=31).contains(&offset_bits) || !(1..=31).contains(&n_vertex) {
+        return Err(Fallback);
+    }
+    let done = match kernel() {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2 if offset_bits <= avx2::MAX_OFFSET_BITS => {
+            // SAFETY: `kernel()` answers `Avx2` only where the CPU has
+            // AVX2 and BMI2 (std caches the detection).
+            unsafe { avx2::decode(n_vertex, offset_bits, ctx, buf, len_bytes, out) }
+        }
+        _ => decode_portable(n_vertex, offset_bits, ctx, buf, len_bytes, out),
+    };
+    if done.is_err() {
+        out.clear();
+    }
+    done
+}
+
+/// [`decode_paper`] by the portable kernel (any target).
+pub(crate) fn decode_portable(
+    n_vertex: u32,
+    offset_bits: u32,
+    ctx: &BlockContext,
+    buf: &[u8],
+    len_bytes: usize,
+    out: &mut IndexedStrips,
+) -> Result<(), Fallback> {
+    let r = WordBits::new(buf, len_bytes)?;
+    dispatch_width!(offset_bits, decode_w, n_vertex, offset_bits, ctx, r, out)
+}
+
+/// Sizes `out` for a block of `total` triangles: `total` index words and
+/// room for the most vertices it can have (three per triangle, at most
+/// [`MAX_STRIP_VERTICES`]); only new entries are zero-filled.
+fn make_room(out: &mut IndexedStrips, total: usize) {
+    out.clear();
+    out.corners.resize(total, [0; 4]);
+    let most = (3 * total).min(MAX_STRIP_VERTICES);
+    if out.points.len() < most {
+        out.points.resize(most, [0; 4]);
+    }
+}
+
+/// The index word of the triangle after the one with index word `pi`
+/// (`ia | ib << 16 | ic << 32`) across the edge of control bit `e`, with
+/// new vertex `nv`: `[ic, ib, nv]` for `BC`, `[ia, ic, nv]` for `CA`.
+#[inline(always)]
+fn next_corners(pi: u64, e: u64, nv: usize) -> u64 {
+    let bc = ((pi >> 32) & 0xFFFF) | (pi & 0xFFFF_0000);
+    let ca = (pi & 0xFFFF) | ((pi >> 16) & 0xFFFF_0000);
+    (if e & 1 == 0 { bc } else { ca }) | ((nv as u64) << 32)
+}
+
+/// An index word as the `[ia, ib, ic, 0]` of [`IndexedStrips::corners`].
+#[inline(always)]
+fn corners_of(pi: u64) -> [u16; 4] {
+    [pi as u16, (pi >> 16) as u16, (pi >> 32) as u16, 0]
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    //! The AVX2 kernel of [`super::decode_paper`] (x86-64 with AVX2 and
+    //! BMI2, component widths 2..=10), after
+    //! `fast_decode_paper_avx2`: a vertex is one 128-bit vector `[x, y, z,
+    //! junk]`; a record's three offsets and its control bit are split out
+    //! of one load by two per-lane shifts. Only corner 0 of the next
+    //! triangle is needed to place its new vertex (`t0 = c` for `BC`, `t0
+    //! = a` for `CA`: one blend), so unlike the triangle decoder no second
+    //! corner is carried and an escape needs no separate loop. The same
+    //! acceptance checks as the portable kernel: strip lengths, every
+    //! load proved in bounds before the strip's records are read (as
+    //! there), escapes with zero `dy`, `dz`, the padding, the exact box.
+
+    use std::arch::x86_64::*;
+
+    use super::{corners_of, make_room, next_corners, IndexedStrips, MAX_STRIP_VERTICES};
+    use crate::bits::PAD_BYTES;
+    use crate::block::BlockContext;
+    use crate::fast_decode::{mask, Fallback};
+
+    /// Widest offset component the kernel decodes (a record of `1 + 3 w
+    /// <= 31` bits fits one 32-bit lane).
+    pub(super) const MAX_OFFSET_BITS: u32 = 10;
+
+    /// The 64 payload bits from bit `pos` on (at least 57 valid).
+    ///
+    /// # Safety
+    /// `pos / 8 + 8 <=` the length of the buffer `src` points into.
+    #[inline(always)]
+    unsafe fn load(src: *const u8, pos: u64) -> u64 {
+        u64::from_le(src.add((pos >> 3) as usize).cast::<u64>().read_unaligned()) >> (pos & 7)
+    }
+
+    /// One absolute vertex of three `n`-bit coordinates at bit `pos`, as
+    /// `[x, y, z, 0]` (unsigned, so in `0 ..= i32::MAX` for `n <= 31`).
+    ///
+    /// # Safety
+    /// As [`load`], for `pos` and (when `3 n > 57`) `pos + 2 n`.
+    #[inline(always)]
+    unsafe fn absolute(src: *const u8, pos: u64, n: u32) -> __m128i {
+        let m = mask(n);
+        if 3 * n <= 57 {
+            let w = load(src, pos);
+            _mm_setr_epi32(
+                (w & m) as i32,
+                ((w >> n) & m) as i32,
+                ((w >> (2 * n)) & m) as i32,
+                0,
+            )
+        } else {
+            let at = |k: u64| (load(src, pos + k * n as u64) & m) as i32;
+            _mm_setr_epi32(at(0), at(1), at(2), 0)
+        }
+    }
+
+    /// Decodes a paper payload (`buf`: `len_bytes` payload bytes and
+    /// [`PAD_BYTES`] of padding) into `out`.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and BMI2.
+    #[target_feature(enable = "avx2,bmi1,bmi2")]
+    pub(super) unsafe fn decode(
+        n: u32,
+        wo: u32,
+        ctx: &BlockContext,
+        buf: &[u8],
+        len_bytes: usize,
+        out: &mut IndexedStrips,
+    ) -> Result<(), Fallback> {
+        if !(2..=MAX_OFFSET_BITS).contains(&wo)
+            || !(1..=31).contains(&n)
+            || ctx.widths.strip > 16
+            || buf.len() < len_bytes + PAD_BYTES
+        {
+            return Err(Fallback);
+        }
+        let total = ctx.triangle_count as usize;
+        make_room(out, total);
+        let (points, corners) = (&mut out.points[..], &mut out.corners[..]);
+        let src = buf.as_ptr();
+        let len_bits = len_bytes as u64 * 8;
+        let rec = 1 + 3 * wo as u64;
+        let abs_bits = 3 * n as u64;
+        let w_strip = ctx.widths.strip;
+        let head_bits = w_strip as u64 + 3 * abs_bits;
+        // [dx, dy, dz, -e] = sra(sll(record, SHL), SRA), lane by lane.
+        let shl = _mm_setr_epi32(
+            (31 - wo) as i32,
+            (31 - 2 * wo) as i32,
+            (31 - 3 * wo) as i32,
+            31,
+        );
+        let sra = _mm_setr_epi32((32 - wo) as i32, (32 - wo) as i32, (32 - wo) as i32, 31);
+        let dx_field = mask(wo) << 1;
+        let dx_escape = 1u64 << wo;
+        let dyz_fields = mask(2 * wo) << (1 + wo);
+        let mut lo = _mm_set1_epi32(i32::MAX);
+        let mut hi = _mm_set1_epi32(i32::MIN);
+        let put = |points: &mut [[i32; 4]], i: usize, v: __m128i| {
+            // SAFETY: a 16-byte store into the `[i32; 4]` at `points[i]`
+            // (bounds-checked).
+            unsafe { _mm_storeu_si128(points[i].as_mut_ptr().cast(), v) }
+        };
+        let (mut pos, mut done, mut nv) = (0u64, 0usize, 0usize);
+        while done < total {
+            if pos + head_bits > len_bits {
+                return Err(Fallback);
+            }
+            // SAFETY (the loads of the header and base): `pos + head_bits
+            // <= len_bits`, so every 8 bytes read end at most at
+            // `len_bytes + PAD_BYTES <= buf.len()`.
+            let len = (load(src, pos) & mask(w_strip)) as usize + 1;
+            pos += w_strip as u64;
+            if len > total - done || nv + len + 2 > MAX_STRIP_VERTICES.min(points.len()) {
+                return Err(Fallback);
+            }
+            let a = absolute(src, pos, n);
+            let b = absolute(src, pos + abs_bits, n);
+            let mut c = absolute(src, pos + 2 * abs_bits, n);
+            pos += 3 * abs_bits;
+            lo = _mm_min_epi32(lo, _mm_min_epi32(a, _mm_min_epi32(b, c)));
+            hi = _mm_max_epi32(hi, _mm_max_epi32(a, _mm_max_epi32(b, c)));
+            put(points, nv, a);
+            put(points, nv + 1, b);
+            put(points, nv + 2, c);
+            let mut pi = nv as u64 | ((nv as u64 + 1) << 16) | ((nv as u64 + 2) << 32);
+            corners[done] = corners_of(pi);
+            nv += 3;
+            // The bit after the strip's last record, without escapes.
+            let mut records_end = pos + (len as u64 - 1) * rec;
+            if records_end > len_bits {
+                return Err(Fallback);
+            }
+            let mut t0 = a;
+            for slot in corners[done + 1..done + len].iter_mut() {
+                // SAFETY: `pos < records_end <= len_bits` (`records_end`
+                // grows by the absolute vertex of each escape, checked).
+                let w = load(src, pos);
+                pos += rec;
+                let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
+                let e = _mm_shuffle_epi32::<0xFF>(f);
+                // Corner 0 of the new triangle: `c` for BC, `a` (the last
+                // corner 0) for CA.
+                t0 = _mm_blendv_epi8(c, t0, e);
+                c = _mm_add_epi32(t0, f);
+                if w & dx_field == dx_escape {
+                    if w & dyz_fields != 0 {
+                        return Err(Fallback);
+                    }
+                    records_end += abs_bits;
+                    if records_end > len_bits {
+                        return Err(Fallback);
+                    }
+                    // SAFETY: `pos + abs_bits <= records_end <= len_bits`.
+                    c = absolute(src, pos, n);
+                    pos += abs_bits;
+                }
+                lo = _mm_min_epi32(lo, c);
+                hi = _mm_max_epi32(hi, c);
+                put(points, nv, c);
+                pi = next_corners(pi, w, nv);
+                *slot = corners_of(pi);
+                nv += 1;
+            }
+            done += len;
+        }
+        // Padding: fewer than 8 bits left, all zero.
+        let rest = len_bits.checked_sub(pos).ok_or(Fallback)?;
+        // SAFETY: `pos <= len_bits`, so the load ends within the padding.
+        if rest >= 8 || load(src, pos) & mask(rest as u32) != 0 {
+            return Err(Fallback);
+        }
+        let mut bb = [[0i32; 4]; 2];
+        put(&mut bb, 0, lo);
+        put(&mut bb, 1, hi);
+        if [bb[0][0], bb[0][1], bb[0][2]] != ctx.bbox[0]
+            || [bb[1][0], bb[1][1], bb[1][2]] != ctx.bbox[1]
+        {
+            return Err(Fallback);
+        }
+        out.n_points = nv;
+        Ok(())
+    }
+}
+
+/// [`decode_paper`] with the component width `WO` known at compile time
+/// (0: use `wo_run`).
+#[inline(never)]
+fn decode_w<const WO: u32>(
+    n_vertex: u32,
+    wo_run: u32,
+    ctx: &BlockContext,
+    mut r: WordBits,
+    out: &mut IndexedStrips,
+) -> Result<(), Fallback> {
+    let wo = if WO == 0 { wo_run } else { WO };
+    let total = ctx.triangle_count as usize;
+    make_room(out, total);
+    let (points, corners) = (&mut out.points[..], &mut out.corners[..]);
+    let rec = 1 + 3 * wo;
+    let sentinel = -(1i64 << (wo - 1));
+    let abs = |r: &mut WordBits| -> LatticePoint {
+        point([
+            r.get(n_vertex) as i64,
+            r.get(n_vertex) as i64,
+            r.get(n_vertex) as i64,
+        ])
+    };
+    let (mut lo, mut hi) = ([i32::MAX; 3], [i32::MIN; 3]);
+    let mut add = |p: LatticePoint| {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    };
+    let (mut done, mut nv) = (0usize, 0usize);
+    while done < total {
+        let len = strip_len(&mut r, ctx, total - done)?;
+        // The strip's vertices: its base triangle and one per record.
+        if nv + len + 2 > points.len() {
+            return Err(Fallback);
+        }
+        let base = [abs(&mut r), abs(&mut r), abs(&mut r)];
+        for (j, p) in base.iter().enumerate() {
+            add(*p);
+            points[nv + j] = [p[0], p[1], p[2], 0];
+        }
+        let mut pi = [nv as u16, nv as u16 + 1, nv as u16 + 2];
+        nv += 3;
+        corners[done] = [pi[0], pi[1], pi[2], 0];
+        // Corner 0 of the next triangle is `c` (edge BC) or `a` (CA), so
+        // only the current triangle's points are needed.
+        let mut cur = base;
+        for slot in corners[done + 1..done + len].iter_mut() {
+            let (edge, d) = if rec <= crate::fast_decode::PEEK_BITS {
+                let w = r.peek();
+                r.skip(rec);
+                (
+                    w & 1,
+                    [
+                        sext(w >> 1, wo),
+                        sext(w >> (1 + wo), wo),
+                        sext(w >> (1 + 2 * wo), wo),
+                    ],
+                )
+            } else {
+                let e = r.get(1);
+                (e, [0; 3].map(|_: i64| sext(r.get(wo), wo)))
+            };
+            let [a, b, c] = cur;
+            let (t0, t1, i0, i1) = if edge == 0 {
+                (c, b, pi[2], pi[1])
+            } else {
+                (a, c, pi[0], pi[2])
+            };
+            let v = if d[0] == sentinel {
+                if d[1] != 0 || d[2] != 0 {
+                    return Err(Fallback);
+                }
+                abs(&mut r)
+            } else {
+                point([0, 1, 2].map(|k| t0[k] as i64 + d[k]))
+            };
+            add(v);
+            points[nv] = [v[0], v[1], v[2], 0];
+            pi = [i0, i1, nv as u16];
+            nv += 1;
+            *slot = [pi[0], pi[1], pi[2], 0];
+            cur = [t0, t1, v];
+        }
+        done += len;
+    }
+    finish_end(&r)?;
+    if [lo, hi] != ctx.bbox {
+        return Err(Fallback);
+    }
+    out.n_points = nv;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use proptest::prelude::*;
+
+    use super::{decode_paper, decode_portable, IndexedStrips, StripVisitor, Visited};
+    use crate::fast_decode_paper::Kernel;
+
+    /// The kernels this machine can run.
+    fn kernels() -> Vec<Kernel> {
+        #[allow(unused_mut)]
+        let mut k = vec![Kernel::Portable];
+        #[cfg(target_arch = "x86_64")]
+        if crate::fast_decode_paper_avx2::available() {
+            k.push(Kernel::Avx2);
+        }
+        k
+    }
+    use crate::bits::padded;
+    use crate::block::{
+        decode_both, encode_block, flip_record_bits, BlockContext, RecordHeader, BLOCK_HEADER_BYTES,
+    };
+    use crate::header::{Header, Profile, Transport};
+    use crate::lattice::Lattice;
+    use crate::strip::{next_triangle, LatticeStrip, StripEdge, StripStep};
+
+    fn header(n_vertex: u32, offset_bits: u32) -> Header {
+        Header {
+            profile: Profile::Paper,
+            transport: Transport::Raw,
+            lattice: Lattice {
+                origin_m: [0.0; 3],
+                dl_m: 1e-3,
+            },
+            n_vertex,
+            paper_offset_bits: offset_bits,
+            max_block_triangles: 4096,
+            lmax_m: 0.025,
+            m: 25.0,
+            l_ts_m: 1.0,
+            view: None,
+        }
+    }
+
+    type Spec = Vec<(u32, Vec<(bool, [i32; 3])>)>;
+
+    /// Strips of random walks in `0 .. 2^n_vertex` (clamped, so some
+    /// offsets exceed the width: escapes).
+    fn strips(spec: &Spec, n_vertex: u32) -> Vec<LatticeStrip> {
+        let top = (1i64 << n_vertex) - 1;
+        let clamp = |v: i64| v.clamp(0, top) as i32;
+        spec.iter()
+            .map(|(seed, steps)| {
+                let s = *seed as i64;
+                let a = [
+                    clamp(s & top),
+                    clamp((s >> 7) & top),
+                    clamp((s >> 14) & top),
+                ];
+                let b = [clamp(a[0] as i64 + 1), a[1], a[2]];
+                let c = [a[0], clamp(a[1] as i64 + 1), clamp(a[2] as i64 + 1)];
+                let mut cur = [a, b, c];
+                let steps = steps
+                    .iter()
+                    .map(|&(e, d)| {
+                        let edge = if e { StripEdge::CA } else { StripEdge::BC };
+                        let t0 = match edge {
+                            StripEdge::BC => cur[2],
+                            StripEdge::CA => cur[0],
+                        };
+                        let vertex = [0, 1, 2].map(|k| clamp(t0[k] as i64 + d[k] as i64));
+                        cur = next_triangle(&cur, edge, vertex);
+                        StripStep { edge, vertex }
+                    })
+                    .collect();
+                LatticeStrip {
+                    base: [a, b, c],
+                    steps,
+                }
+            })
+            .collect()
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+        /// The indexed decoder accepts exactly the payloads the checked
+        /// decoder accepts, and its vertex list and indices give the same
+        /// triangles, for component widths 2..=12, coordinate widths
+        /// 1..=31, on encoded blocks and on the same blocks with bits
+        /// flipped, a byte appended or the payload cut short.
+        #[test]
+        fn indexed_decoder_agrees_with_the_checked_decoder(
+            n_vertex in 1u32..=31,
+            offset_bits in 2u32..=12,
+            spread in 1i32..600,
+            spec in proptest::collection::vec(
+                (any::<u32>(), proptest::collection::vec(
+                    (any::<bool>(), [-600i32..600, -600i32..600, -600i32..600]), 0..200)),
+                1..6),
+            flips in proptest::collection::vec(any::<u32>(), 0..4),
+            extra in proptest::option::weighted(0.2, prop_oneof![Just(0u8), any::<u8>()]),
+            cut in proptest::option::weighted(0.2, 1usize..4),
+        ) {
+            let h = header(n_vertex, offset_bits);
+            let spec: Spec = spec
+                .into_iter()
+                .map(|(s, st)| (s, st.into_iter().map(|(e, d)| (e, d.map(|c| c % spread))).collect()))
+                .collect();
+            let s = strips(&spec, n_vertex);
+            let (mut rec, _) = encode_block(&h, &s).expect("encodes");
+            flip_record_bits(&mut rec, &flips, 24);
+            let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
+            let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
+                return Ok(());
+            };
+            prop_assume!(rec.len() - BLOCK_HEADER_BYTES == rh.payload_bytes as usize);
+            rec.extend(extra);
+            if let Some(k) = cut {
+                rec.truncate((rec.len() - k).max(BLOCK_HEADER_BYTES + 1));
+            }
+            let payload = &rec[BLOCK_HEADER_BYTES..];
+            let ctx = BlockContext {
+                triangle_count: rh.triangle_count,
+                bbox: rh.bbox,
+                widths: rh.widths,
+            };
+            let (checked, _) = decode_both(&h, &ctx, payload);
+            let buf = padded(payload.to_vec());
+            // A reused output of another block.
+            let mut out = IndexedStrips::new();
+            out.points = vec![[7; 4]; spec[0].0 as usize % 300];
+            out.corners = vec![[1; 4]; spec[0].0 as usize % 200];
+            let want = checked.map(|(t, _)| t);
+            for k in kernels() {
+                #[cfg(target_arch = "x86_64")]
+                if k == Kernel::Avx2 && offset_bits > super::avx2::MAX_OFFSET_BITS {
+                    continue;
+                }
+                let done = match k {
+                    #[cfg(target_arch = "x86_64")]
+                    Kernel::Avx2 => unsafe {
+                        // SAFETY: `kernels()` lists it only where the CPU
+                        // has AVX2 and BMI2.
+                        super::avx2::decode(n_vertex, offset_bits, &ctx, &buf, payload.len(), &mut out)
+                    },
+                    Kernel::Portable => {
+                        decode_portable(n_vertex, offset_bits, &ctx, &buf, payload.len(), &mut out)
+                    }
+                };
+                let got = done.ok().map(|()| out.triangles());
+                prop_assert_eq!(&want, &got, "kernel {:?}", k);
+                // Every index points into the vertex list.
+                let n = out.points().len();
+                prop_assert!(got.is_none() || out.corners().iter().all(|c| c[..3].iter().all(|&i| (i as usize) < n) && c[3] == 0));
+            }
+            // The dispatching entry point.
+            let got = decode_paper(n_vertex, offset_bits, &ctx, &buf, payload.len(), &mut out)
+                .ok()
+                .map(|()| out.triangles());
+            prop_assert_eq!(&want, &got);
+        }
+    }
+
+    /// On a packed file, the visitor gives every block's triangles as the
+    /// indexed reader decodes them, culls what `skip` rejects, and falls
+    /// back (never accepts) for a damaged block.
+    #[test]
+    fn visit_equals_the_block_decoder() {
+        use crate::pack::{pack_mesh, PackOptions};
+        use std::io::Cursor;
+        // A grid with a spike: some offsets take the escape.
+        let mut mesh = uts_mesh::procedural::grid(40, 30, 0.01);
+        mesh.positions[500].z = 3.0;
+        let opts = PackOptions::new(0.0142)
+            .with_profile(Profile::Paper)
+            .with_block_triangles(300);
+        let (bytes, _, _) = pack_mesh(&mesh, &opts, Vec::new()).expect("packs");
+        let ir = crate::IndexedReader::open(Cursor::new(bytes.clone())).expect("opens");
+        let mut ir = ir;
+        let mut v = StripVisitor::new(&ir, Cursor::new(bytes.clone())).expect("paper");
+        let blocks = ir.index().len() as u32;
+        assert!(blocks > 1);
+        let mut out = IndexedStrips::new();
+        for i in 0..blocks {
+            let b = ir.block(i).expect("decodes");
+            assert_eq!(v.block_unless(i, &mut out, |_, _| false), Visited::Decoded);
+            assert_eq!(out.triangles(), b.triangles);
+            assert_eq!(out.bbox_lsb, b.bbox_lsb);
+            assert_eq!(out.normal_cone, b.normal_cone);
+            assert_eq!(
+                v.block_unless(i, &mut out, |_, _| true),
+                Visited::Culled(b.triangles.len() as u64)
+            );
+            assert!(out.corners().is_empty());
+        }
+        // A flipped payload byte: the checksum fails, so the visitor falls
+        // back (and the indexed reader reports the error).
+        let at = ir.index()[1].offset as usize + BLOCK_HEADER_BYTES + 3;
+        let mut bad = bytes;
+        bad[at] ^= 0x10;
+        let mut v = StripVisitor::new(&ir, Cursor::new(bad.clone())).expect("paper");
+        assert_eq!(v.block_unless(1, &mut out, |_, _| false), Visited::Fallback);
+        assert_eq!(v.block_unless(1, &mut out, |_, _| true), Visited::Fallback);
+        let mut bad_ir = crate::IndexedReader::open(Cursor::new(bad)).expect("opens");
+        assert!(bad_ir.block(1).is_err());
+        assert!(ir.block(1).is_ok());
+    }
+}
