@@ -462,7 +462,9 @@ mod avx2 {
                 return Err(Fallback);
             }
             let mut t0 = a;
-            for slot in corners[done + 1..done + len].iter_mut() {
+            // `nv + len + 2 <= points.len()` was checked above.
+            let new_points = &mut points[nv..nv + len - 1];
+            for (slot, p) in corners[done + 1..done + len].iter_mut().zip(new_points) {
                 // SAFETY: `pos < records_end <= len_bits` (`records_end`
                 // grows by the absolute vertex of each escape, checked).
                 let w = load(src, pos);
@@ -487,7 +489,8 @@ mod avx2 {
                 }
                 lo = _mm_min_epi32(lo, c);
                 hi = _mm_max_epi32(hi, c);
-                put(points, nv, c);
+                // SAFETY: a 16-byte store into the `[i32; 4]` at `p`.
+                _mm_storeu_si128(p.as_mut_ptr().cast(), c);
                 pi = next_corners(pi, w, nv);
                 *slot = corners_of(pi);
                 nv += 1;

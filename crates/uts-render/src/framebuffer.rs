@@ -156,6 +156,25 @@ impl FrameBuffer {
         }
     }
 
+    /// Asks the CPU to bring the word of ray `(col, row)` into its cache
+    /// (x86-64: a prefetch instruction; elsewhere nothing): the fast path
+    /// issues one per hit of a pass before its writes, whose atomic
+    /// minimum would otherwise keep the next hit's load from starting
+    /// early. Changes no word. Out of range: nothing.
+    #[inline(always)]
+    pub fn prefetch(&self, col: u32, row: u32) {
+        let i = row as usize * self.width as usize + col as usize;
+        #[cfg(target_arch = "x86_64")]
+        if let Some(w) = self.words.get(i) {
+            use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+            // SAFETY: a prefetch reads nothing architecturally and cannot
+            // fault; the address is that of an element of `words`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>((w as *const AtomicU64).cast()) };
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = i;
+    }
+
     /// The stored words, row-major.
     pub fn words(&self) -> Vec<u64> {
         self.words

@@ -175,6 +175,7 @@ fn kernel(
     let (nz, ny, nzy) = (&cols.nz[..n], &cols.ny[..n], &cols.nzy[..n]);
     let last = n - 1;
     let mut outcome = [0u8; CHUNK];
+    let mut pending = [(0u32, 0u32, 0u32); CHUNK];
     for idx in s.corners().chunks(CHUNK) {
         let len = idx.len();
         let mut counts = [0u64; 8];
@@ -194,16 +195,20 @@ fn kernel(
         c.near_culled += counts[triangle_pass::NEAR as usize];
         c.offscreen += counts[triangle_pass::OFFSCREEN as usize];
         c.missed += counts[triangle_pass::MISSED as usize];
-        // The hits and splits, by the pass's bit mask.
+        // The splits, and the hits' rays with their words prefetched, by
+        // the pass's bit mask; then the hits' writes (an atomic minimum
+        // waits for earlier memory operations, so without the prefetches
+        // each write's cache miss would follow the last one's).
+        let corner = |i: usize| [pts[i][0], pts[i][1], pts[i][2]];
+        let mut n_hits = 0;
         for (wi, &word) in hits.iter().enumerate() {
             let mut bits = word;
             while bits != 0 {
                 let k = wi * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
                 let [ia, ib, ic, _] = idx[k].map(|i| (i as usize).min(last));
-                let corner = |i: usize| [pts[i][0], pts[i][1], pts[i][2]];
-                let t = [corner(ia), corner(ib), corner(ic)];
                 if outcome[k] == triangle_pass::SPLIT {
+                    let t = [corner(ia), corner(ib), corner(ic)];
                     let code = normal_code::encode_i64(plane_normal(&t));
                     let vp = |j: usize, i: usize| {
                         split_vertex_of(view, [z[i], y[i], e[i]], (nz[i], ny[i]), &t[j])
@@ -214,13 +219,22 @@ fn kernel(
                 }
                 let col = nz[ia].max(nz[ib]).max(nz[ic]) - 1;
                 let row = ny[ia].max(ny[ib]).max(ny[ic]) - 1;
-                let m = nearest_corner(e[ia], e[ib], e[ic]);
-                let key = depth_key_of(&view.relative(&t[m]));
-                fb.write_min_lazy(col as u32, row as u32, key, || {
-                    normal_code::encode_i64(plane_normal(&t))
-                });
-                c.writes += 1;
+                fb.prefetch(col as u32, row as u32);
+                pending[n_hits] = (k as u32, col as u32, row as u32);
+                n_hits += 1;
             }
+        }
+        for &(k, col, row) in &pending[..n_hits] {
+            let [ia, ib, ic, _] = idx[k as usize].map(|i| (i as usize).min(last));
+            // The nearest corner read from the vertex list by its index
+            // (not from a triangle just built on the stack: a load across
+            // two fresh stores would wait for them).
+            let im = [ia, ib, ic][nearest_corner(e[ia], e[ib], e[ic])];
+            let key = depth_key_of(&view.relative(&corner(im)));
+            fb.write_min_lazy(col, row, key, || {
+                normal_code::encode_i64(plane_normal(&[corner(ia), corner(ib), corner(ic)]))
+            });
+            c.writes += 1;
         }
     }
 }
