@@ -28,11 +28,10 @@
 //! store and one index store per record instead of a triangle's three
 //! points.
 
-use std::io::{Read, Seek, SeekFrom};
+use std::io::{Read, Seek};
 
 use crate::bits::PAD_BYTES;
 use crate::block::{check_record_crc, BlockContext, RecordHeader, BLOCK_HEADER_BYTES, TAG_BLOCK};
-use crate::decoder::read_payload_into;
 use crate::fast_decode::{dispatch_width, finish_end, point, sext, strip_len, Fallback, WordBits};
 use crate::fast_decode_paper::{kernel, Kernel};
 use crate::header::{Header, Profile};
@@ -159,25 +158,39 @@ pub enum Visited {
 
 /// Reads paper-profile blocks of a raw file as [`IndexedStrips`] (see the
 /// module docs), through the index of an open [`IndexedReader`].
-pub struct StripVisitor<R: Read + Seek> {
+pub struct StripVisitor<R: ReadAt> {
     r: R,
     header: Header,
     index: Vec<IndexEntry>,
     totals: Totals,
+    /// The record being read: header, payload, zero padding.
     payload: Vec<u8>,
+    /// A bound on a block record's bytes from the header's fields (no
+    /// record of a valid file is longer), so that a damaged index cannot
+    /// make a read allocate more.
+    max_record_bytes: u64,
 }
 
-impl<R: Read + Seek> StripVisitor<R> {
+impl<R: ReadAt> StripVisitor<R> {
     /// A visitor reading through `r` (the same file as `ir`'s, e.g. opened
-    /// once more), with `ir`'s header and index; `None` unless the file's
-    /// profile is `paper`.
+    /// once more; [`ReadAt`]: positional reads, one per block), with
+    /// `ir`'s header and index; `None` unless the file's profile is
+    /// `paper`.
     pub fn new<Q: Read + Seek>(ir: &IndexedReader<Q>, r: R) -> Option<StripVisitor<R>> {
-        (ir.header().profile == Profile::Paper).then(|| StripVisitor {
+        let h = ir.header();
+        // Per triangle at most a strip header (at most 32 bits), a base
+        // triangle and a record with an escape (format-spec §6).
+        let per_triangle_bits = 32 + 9 * h.n_vertex as u64 + 1 + 3 * h.paper_offset_bits as u64;
+        let max_record_bytes = BLOCK_HEADER_BYTES as u64
+            + (h.max_block_triangles as u64 * per_triangle_bits).div_ceil(8)
+            + 8;
+        (h.profile == Profile::Paper).then(|| StripVisitor {
             r,
-            header: ir.header().clone(),
+            header: h.clone(),
             index: ir.index().to_vec(),
             totals: ir.totals(),
             payload: Vec::new(),
+            max_record_bytes,
         })
     }
 
@@ -204,29 +217,55 @@ impl<R: Read + Seek> StripVisitor<R> {
         skip: impl FnOnce(&[[i32; 3]; 2], &NormalCone) -> bool,
     ) -> Result<Visited, Fallback> {
         let e = *self.index.get(i as usize).ok_or(Fallback)?;
-        let want = self
-            .index
-            .get(i as usize + 1)
+        let next = self.index.get(i as usize + 1);
+        let want = next
             .map_or(self.totals.triangles, |n| n.first_triangle)
             .checked_sub(e.first_triangle)
             .ok_or(Fallback)?;
-        self.r
-            .seek(SeekFrom::Start(e.offset))
-            .map_err(|_| Fallback)?;
-        let mut rh = [0u8; BLOCK_HEADER_BYTES];
-        self.r.read_exact(&mut rh).map_err(|_| Fallback)?;
+        let head = BLOCK_HEADER_BYTES;
+        // The record in one positional read when the next block's offset
+        // bounds it (its payload must then fill the gap exactly), else its
+        // header and then its payload.
+        let span = next.map(|n| n.offset.saturating_sub(e.offset));
+        let buf = &mut self.payload;
+        match span {
+            Some(span) if (head as u64..=self.max_record_bytes).contains(&span) => {
+                buf.resize(span as usize + PAD_BYTES, 0);
+                let (rec, pad) = buf.split_at_mut(span as usize);
+                self.r.read_exact_at(rec, e.offset).map_err(|_| Fallback)?;
+                pad.fill(0);
+            }
+            Some(_) => return Err(Fallback),
+            None => {
+                buf.resize(head, 0);
+                self.r
+                    .read_exact_at(&mut buf[..head], e.offset)
+                    .map_err(|_| Fallback)?;
+            }
+        }
+        let rh: [u8; BLOCK_HEADER_BYTES] = buf[..head].try_into().map_err(|_| Fallback)?;
         if rh[0] != TAG_BLOCK {
             return Err(Fallback);
         }
         let parsed = RecordHeader::parse(&self.header, &rh, i, e.offset).map_err(|_| Fallback)?;
-        read_payload_into(
-            &mut self.r,
-            parsed.payload_bytes,
-            e.offset + BLOCK_HEADER_BYTES as u64,
-            &mut self.payload,
-        )
-        .map_err(|_| Fallback)?;
-        check_record_crc(&parsed, &rh, &self.payload, i, e.offset).map_err(|_| Fallback)?;
+        let len = parsed.payload_bytes as usize;
+        match span {
+            Some(span) if span as usize == head + len => {}
+            Some(_) => return Err(Fallback),
+            None => {
+                if len as u64 > self.max_record_bytes {
+                    return Err(Fallback);
+                }
+                buf.resize(head + len + PAD_BYTES, 0);
+                let (rec, pad) = buf[head..].split_at_mut(len);
+                self.r
+                    .read_exact_at(rec, e.offset + head as u64)
+                    .map_err(|_| Fallback)?;
+                pad.fill(0);
+            }
+        }
+        let payload = &buf[head..];
+        check_record_crc(&parsed, &rh, &payload[..len], i, e.offset).map_err(|_| Fallback)?;
         if parsed.triangle_count as u64 != want {
             return Err(Fallback);
         }
@@ -236,23 +275,50 @@ impl<R: Read + Seek> StripVisitor<R> {
         if skip(&parsed.bbox, &out.normal_cone) {
             return Ok(Visited::Culled(want));
         }
-        let len = self.payload.len();
-        self.payload.extend_from_slice(&[0u8; PAD_BYTES]);
         let ctx = BlockContext {
             triangle_count: parsed.triangle_count,
             bbox: parsed.bbox,
             widths: parsed.widths,
         };
         let h = &self.header;
-        decode_paper(
-            h.n_vertex,
-            h.paper_offset_bits,
-            &ctx,
-            &self.payload,
-            len,
-            out,
-        )?;
+        decode_paper(h.n_vertex, h.paper_offset_bits, &ctx, payload, len, out)?;
         Ok(Visited::Decoded)
+    }
+}
+
+/// Positional reads of a packed file for [`StripVisitor`]: one call per
+/// block record, no seek.
+pub trait ReadAt {
+    /// Fills `buf` with the bytes at `offset`, or fails (an error, or the
+    /// end of the data first).
+    fn read_exact_at(&mut self, buf: &mut [u8], offset: u64) -> std::io::Result<()>;
+}
+
+impl ReadAt for std::fs::File {
+    fn read_exact_at(&mut self, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+        #[cfg(unix)]
+        {
+            std::os::unix::fs::FileExt::read_exact_at(self, buf, offset)
+        }
+        #[cfg(not(unix))]
+        {
+            use std::io::{Read, Seek};
+            self.seek(SeekFrom::Start(offset))?;
+            self.read_exact(buf)
+        }
+    }
+}
+
+impl<T: AsRef<[u8]>> ReadAt for std::io::Cursor<T> {
+    fn read_exact_at(&mut self, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+        let data = self.get_ref().as_ref();
+        let at = usize::try_from(offset).unwrap_or(usize::MAX);
+        let src = at
+            .checked_add(buf.len())
+            .and_then(|end| data.get(at..end))
+            .ok_or(std::io::ErrorKind::UnexpectedEof)?;
+        buf.copy_from_slice(src);
+        Ok(())
     }
 }
 
