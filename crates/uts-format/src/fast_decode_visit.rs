@@ -46,10 +46,12 @@ pub const MAX_STRIP_VERTICES: usize = 1 << 16;
 /// A block as a vertex list and corner indices (see the module docs).
 #[derive(Clone, Debug)]
 pub struct IndexedStrips {
-    /// The vertices `[x, y, z, _]` (the fourth lane unspecified); only
-    /// the first `n_points` are this block's (the rest is reused
+    /// The vertices as two columns, `x | y << 32` (as `u32`s) and `z`
+    /// (one 64-bit and one 32-bit gather per corner for the renderer);
+    /// only the first `n_points` are this block's (the rest is reused
     /// capacity).
-    points: Vec<[i32; 4]>,
+    xy: Vec<u64>,
+    z: Vec<i32>,
     n_points: usize,
     /// Per triangle: the indices of corners 0, 1, 2 into the vertex list,
     /// and a zero.
@@ -70,7 +72,8 @@ impl IndexedStrips {
     /// An empty block.
     pub fn new() -> IndexedStrips {
         IndexedStrips {
-            points: Vec::new(),
+            xy: Vec::new(),
+            z: Vec::new(),
             n_points: 0,
             corners: Vec::new(),
             bbox_lsb: [[0; 3]; 2],
@@ -78,14 +81,25 @@ impl IndexedStrips {
         }
     }
 
-    /// The vertex list, `[x, y, z, _]` each (the fourth lane is
-    /// unspecified).
-    pub fn points(&self) -> &[[i32; 4]] {
-        &self.points[..self.n_points]
+    /// The vertex list's `x | y << 32` column (`x`, `y` as `u32`).
+    pub fn xy(&self) -> &[u64] {
+        &self.xy[..self.n_points]
+    }
+
+    /// The vertex list's `z` column (as long as [`IndexedStrips::xy`]).
+    pub fn z(&self) -> &[i32] {
+        &self.z[..self.n_points]
+    }
+
+    /// Vertex `i` of the list.
+    #[inline(always)]
+    pub fn point(&self, i: usize) -> LatticePoint {
+        let w = self.xy()[i];
+        [w as u32 as i32, (w >> 32) as u32 as i32, self.z()[i]]
     }
 
     /// Per triangle, the indices of its corners 0, 1, 2 into
-    /// [`IndexedStrips::points`] (every index is below its length), and a
+    /// the vertex list (every index is below its length), and a
     /// zero.
     pub fn corners(&self) -> &[[u16; 4]] {
         &self.corners
@@ -93,13 +107,8 @@ impl IndexedStrips {
 
     /// Triangle `k` as lattice points.
     pub fn triangle(&self, k: usize) -> LatticeTriangle {
-        let p = self.points();
         let [a, b, c, _] = self.corners[k];
-        let q = |i: u16| {
-            let v = p[i as usize];
-            [v[0], v[1], v[2]]
-        };
-        [q(a), q(b), q(c)]
+        [a, b, c].map(|i| self.point(i as usize))
     }
 
     /// A block from its vertex list and corner indices (`[ia, ib, ic, 0]`
@@ -108,7 +117,7 @@ impl IndexedStrips {
     /// points, a fourth entry is not zero, or there are more than
     /// [`MAX_STRIP_VERTICES`] points. For tests and tools: the decoder
     /// ([`StripVisitor`]) fills blocks itself.
-    pub fn from_parts(points: Vec<[i32; 4]>, corners: Vec<[u16; 4]>) -> Option<IndexedStrips> {
+    pub fn from_parts(points: Vec<LatticePoint>, corners: Vec<[u16; 4]>) -> Option<IndexedStrips> {
         let n = points.len();
         let ok = n <= MAX_STRIP_VERTICES
             && corners
@@ -126,7 +135,8 @@ impl IndexedStrips {
         }
         Some(IndexedStrips {
             n_points: n,
-            points: points.into_iter().map(|p| [p[0], p[1], p[2], 0]).collect(),
+            xy: points.iter().map(|p| xy_of(p[0], p[1])).collect(),
+            z: points.iter().map(|p| p[2]).collect(),
             corners,
             bbox_lsb: [lo, hi],
             normal_cone: NormalCone::ALL,
@@ -372,9 +382,16 @@ fn make_room(out: &mut IndexedStrips, total: usize) {
     out.clear();
     out.corners.resize(total, [0; 4]);
     let most = (3 * total).min(MAX_STRIP_VERTICES);
-    if out.points.len() < most {
-        out.points.resize(most, [0; 4]);
+    if out.xy.len() < most {
+        out.xy.resize(most, 0);
+        out.z.resize(most, 0);
     }
+}
+
+/// `x | y << 32` of a vertex (both as `u32`).
+#[inline(always)]
+fn xy_of(x: i32, y: i32) -> u64 {
+    x as u32 as u64 | (y as u32 as u64) << 32
 }
 
 /// The index word of the triangle after the one with index word `pi`
@@ -472,7 +489,7 @@ mod avx2 {
         }
         let total = ctx.triangle_count as usize;
         make_room(out, total);
-        let (points, corners) = (&mut out.points[..], &mut out.corners[..]);
+        let (xy, zs, corners) = (&mut out.xy[..], &mut out.z[..], &mut out.corners[..]);
         let src = buf.as_ptr();
         let len_bits = len_bytes as u64 * 8;
         let rec = 1 + 3 * wo as u64;
@@ -492,11 +509,9 @@ mod avx2 {
         let dyz_fields = mask(2 * wo) << (1 + wo);
         let mut lo = _mm_set1_epi32(i32::MAX);
         let mut hi = _mm_set1_epi32(i32::MIN);
-        let put = |points: &mut [[i32; 4]], i: usize, v: __m128i| {
-            // SAFETY: a 16-byte store into the `[i32; 4]` at `points[i]`
-            // (bounds-checked).
-            unsafe { _mm_storeu_si128(points[i].as_mut_ptr().cast(), v) }
-        };
+        // Lanes 0 and 1 of a vertex as one 64-bit word (`x | y << 32`),
+        // lane 2 as `z`.
+        let split = |v: __m128i| (_mm_cvtsi128_si64(v) as u64, _mm_extract_epi32::<2>(v));
         let (mut pos, mut done, mut nv) = (0u64, 0usize, 0usize);
         while done < total {
             if pos + head_bits > len_bits {
@@ -507,7 +522,7 @@ mod avx2 {
             // `len_bytes + PAD_BYTES <= buf.len()`.
             let len = (load(src, pos) & mask(w_strip)) as usize + 1;
             pos += w_strip as u64;
-            if len > total - done || nv + len + 2 > MAX_STRIP_VERTICES.min(points.len()) {
+            if len > total - done || nv + len + 2 > MAX_STRIP_VERTICES.min(xy.len()) {
                 return Err(Fallback);
             }
             let a = absolute(src, pos, n);
@@ -516,9 +531,9 @@ mod avx2 {
             pos += 3 * abs_bits;
             lo = _mm_min_epi32(lo, _mm_min_epi32(a, _mm_min_epi32(b, c)));
             hi = _mm_max_epi32(hi, _mm_max_epi32(a, _mm_max_epi32(b, c)));
-            put(points, nv, a);
-            put(points, nv + 1, b);
-            put(points, nv + 2, c);
+            for (j, v) in [a, b, c].into_iter().enumerate() {
+                (xy[nv + j], zs[nv + j]) = split(v);
+            }
             let mut pi = nv as u64 | ((nv as u64 + 1) << 16) | ((nv as u64 + 2) << 32);
             corners[done] = corners_of(pi);
             nv += 3;
@@ -528,9 +543,14 @@ mod avx2 {
                 return Err(Fallback);
             }
             let mut t0 = a;
-            // `nv + len + 2 <= points.len()` was checked above.
-            let new_points = &mut points[nv..nv + len - 1];
-            for (slot, p) in corners[done + 1..done + len].iter_mut().zip(new_points) {
+            // `nv + len + 2 <= xy.len()` was checked above.
+            let new_xy = xy[nv..nv + len - 1].iter_mut();
+            let new_z = zs[nv..nv + len - 1].iter_mut();
+            for ((slot, pxy), pz) in corners[done + 1..done + len]
+                .iter_mut()
+                .zip(new_xy)
+                .zip(new_z)
+            {
                 // SAFETY: `pos < records_end <= len_bits` (`records_end`
                 // grows by the absolute vertex of each escape, checked).
                 let w = load(src, pos);
@@ -555,8 +575,7 @@ mod avx2 {
                 }
                 lo = _mm_min_epi32(lo, c);
                 hi = _mm_max_epi32(hi, c);
-                // SAFETY: a 16-byte store into the `[i32; 4]` at `p`.
-                _mm_storeu_si128(p.as_mut_ptr().cast(), c);
+                (*pxy, *pz) = split(c);
                 pi = next_corners(pi, w, nv);
                 *slot = corners_of(pi);
                 nv += 1;
@@ -570,8 +589,9 @@ mod avx2 {
             return Err(Fallback);
         }
         let mut bb = [[0i32; 4]; 2];
-        put(&mut bb, 0, lo);
-        put(&mut bb, 1, hi);
+        // SAFETY: two 16-byte stores into `[i32; 4]`s.
+        _mm_storeu_si128(bb[0].as_mut_ptr().cast(), lo);
+        _mm_storeu_si128(bb[1].as_mut_ptr().cast(), hi);
         if [bb[0][0], bb[0][1], bb[0][2]] != ctx.bbox[0]
             || [bb[1][0], bb[1][1], bb[1][2]] != ctx.bbox[1]
         {
@@ -595,7 +615,7 @@ fn decode_w<const WO: u32>(
     let wo = if WO == 0 { wo_run } else { WO };
     let total = ctx.triangle_count as usize;
     make_room(out, total);
-    let (points, corners) = (&mut out.points[..], &mut out.corners[..]);
+    let (xy, zs, corners) = (&mut out.xy[..], &mut out.z[..], &mut out.corners[..]);
     let rec = 1 + 3 * wo;
     let sentinel = -(1i64 << (wo - 1));
     let abs = |r: &mut WordBits| -> LatticePoint {
@@ -616,13 +636,13 @@ fn decode_w<const WO: u32>(
     while done < total {
         let len = strip_len(&mut r, ctx, total - done)?;
         // The strip's vertices: its base triangle and one per record.
-        if nv + len + 2 > points.len() {
+        if nv + len + 2 > xy.len() {
             return Err(Fallback);
         }
         let base = [abs(&mut r), abs(&mut r), abs(&mut r)];
         for (j, p) in base.iter().enumerate() {
             add(*p);
-            points[nv + j] = [p[0], p[1], p[2], 0];
+            (xy[nv + j], zs[nv + j]) = (xy_of(p[0], p[1]), p[2]);
         }
         let mut pi = [nv as u16, nv as u16 + 1, nv as u16 + 2];
         nv += 3;
@@ -661,7 +681,7 @@ fn decode_w<const WO: u32>(
                 point([0, 1, 2].map(|k| t0[k] as i64 + d[k]))
             };
             add(v);
-            points[nv] = [v[0], v[1], v[2], 0];
+            (xy[nv], zs[nv]) = (xy_of(v[0], v[1]), v[2]);
             pi = [i0, i1, nv as u16];
             nv += 1;
             *slot = [pi[0], pi[1], pi[2], 0];
@@ -806,7 +826,8 @@ mod tests {
             let buf = padded(payload.to_vec());
             // A reused output of another block.
             let mut out = IndexedStrips::new();
-            out.points = vec![[7; 4]; spec[0].0 as usize % 300];
+            out.xy = vec![7; spec[0].0 as usize % 300];
+            out.z = vec![7; spec[0].0 as usize % 300];
             out.corners = vec![[1; 4]; spec[0].0 as usize % 200];
             let want = checked.map(|(t, _)| t);
             for k in kernels() {
@@ -828,7 +849,8 @@ mod tests {
                 let got = done.ok().map(|()| out.triangles());
                 prop_assert_eq!(&want, &got, "kernel {:?}", k);
                 // Every index points into the vertex list.
-                let n = out.points().len();
+                let n = out.xy().len();
+                prop_assert_eq!(n, out.z().len());
                 prop_assert!(got.is_none() || out.corners().iter().all(|c| c[..3].iter().all(|&i| (i as usize) < n) && c[3] == 0));
             }
             // The dispatching entry point.

@@ -153,15 +153,17 @@ fn kernel(
     c: &mut Counters,
 ) {
     let cull_back = culling == FaceCulling::Back;
-    let pts = s.points();
-    let n = pts.len();
+    let (qxy, qz) = (s.xy(), s.z());
+    let n = qxy.len().min(qz.len());
+    let (qxy, qz) = (&qxy[..n], &qz[..n]);
     cols.grow(n);
     let (z, y, e) = (&mut cols.z[..n], &mut cols.y[..n], &mut cols.e[..n]);
     let (nz, ny, nzy) = (&mut cols.nz[..n], &mut cols.ny[..n], &mut cols.nzy[..n]);
     // Stage 1 and the pointers of every vertex of the block.
     vertex_pass::run_cols::<true>(
         view,
-        pts,
+        qxy,
+        qz,
         VertexCols {
             z,
             y,
@@ -182,7 +184,8 @@ fn kernel(
         let mut hits = [0u64; CHUNK / 64];
         triangle_pass::run_indexed(
             view,
-            pts,
+            qxy,
+            qz,
             idx,
             nzy,
             cull_back,
@@ -199,7 +202,7 @@ fn kernel(
         // the pass's bit mask; then the hits' writes (an atomic minimum
         // waits for earlier memory operations, so without the prefetches
         // each write's cache miss would follow the last one's).
-        let corner = |i: usize| [pts[i][0], pts[i][1], pts[i][2]];
+        let corner = |i: usize| [qxy[i] as u32 as i32, (qxy[i] >> 32) as u32 as i32, qz[i]];
         let mut n_hits = 0;
         for (wi, &word) in hits.iter().enumerate() {
             let mut bits = word;
@@ -251,7 +254,7 @@ mod tests {
     /// triangles of three indices each, mostly strip-like (two indices of
     /// the previous triangle and the next vertex), sometimes any listed
     /// vertices (repeats included: degenerate triangles).
-    fn block(seed: u64, n: usize, centre: [i32; 3], step: i32) -> (Vec<[i32; 4]>, Vec<[u16; 4]>) {
+    fn block(seed: u64, n: usize, centre: [i32; 3], step: i32) -> (Vec<[i32; 3]>, Vec<[u16; 4]>) {
         let mut s = seed | 1;
         let mut rnd = move || {
             s ^= s << 13;
@@ -261,11 +264,11 @@ mod tests {
         };
         let mut p = centre;
         let mut pts = Vec::new();
-        let mut walk = |rnd: &mut dyn FnMut() -> u64, pts: &mut Vec<[i32; 4]>| {
+        let mut walk = |rnd: &mut dyn FnMut() -> u64, pts: &mut Vec<[i32; 3]>| {
             for a in 0..3 {
                 p[a] += (rnd() % (2 * step as u64 + 1)) as i32 - step;
             }
-            pts.push([p[0], p[1], p[2], 0]);
+            pts.push(p);
             (pts.len() - 1) as u16
         };
         let mut corners = Vec::new();

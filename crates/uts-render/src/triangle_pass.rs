@@ -101,14 +101,16 @@ fn run_any(
     );
 }
 
-/// [`run`] for triangles given as indices into a vertex list (`points`,
-/// `[x, y, z, _]` each, at least as long as `nzy`) whose pointer words are
-/// `nzy`. Indices must be below `nzy.len()` for the result to mean
+/// [`run`] for triangles given as indices into a vertex list whose
+/// coordinates are the columns `xy` (`x | y << 32`, as `u32`s: one 64-bit
+/// gather for both) and `z`, and whose pointer words are `nzy` (all three
+/// as long). Indices must be below `nzy.len()` for the result to mean
 /// anything (larger ones read its last entry).
 #[allow(clippy::too_many_arguments)]
 pub fn run_indexed(
     view: &LatticeView,
-    points: &[[i32; 4]],
+    xy: &[u64],
+    z: &[i32],
     idx: &[[u16; 4]],
     nzy: &[u64],
     cull_back: bool,
@@ -121,11 +123,11 @@ pub fn run_indexed(
         if crate::cpu_features::has_avx512() {
             // SAFETY: the CPU has every feature `run_indexed_avx512` is
             // compiled for (F, DQ, VL, BW), checked just above.
-            unsafe { run_indexed_avx512(view, points, idx, nzy, cull_back, out, counts, hits) };
+            unsafe { run_indexed_avx512(view, xy, z, idx, nzy, cull_back, out, counts, hits) };
             return;
         }
     }
-    run_indexed_any(view, points, idx, nzy, cull_back, out, counts, hits);
+    run_indexed_any(view, xy, z, idx, nzy, cull_back, out, counts, hits);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -133,7 +135,8 @@ pub fn run_indexed(
 #[allow(clippy::too_many_arguments)]
 unsafe fn run_indexed_avx512(
     view: &LatticeView,
-    points: &[[i32; 4]],
+    xy: &[u64],
+    z: &[i32],
     idx: &[[u16; 4]],
     nzy: &[u64],
     cull_back: bool,
@@ -141,14 +144,15 @@ unsafe fn run_indexed_avx512(
     counts: &mut [u64; 8],
     hits: &mut [u64],
 ) {
-    run_indexed_any(view, points, idx, nzy, cull_back, out, counts, hits);
+    run_indexed_any(view, xy, z, idx, nzy, cull_back, out, counts, hits);
 }
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn run_indexed_any(
     view: &LatticeView,
-    points: &[[i32; 4]],
+    xy: &[u64],
+    z: &[i32],
     idx: &[[u16; 4]],
     nzy: &[u64],
     cull_back: bool,
@@ -156,16 +160,20 @@ fn run_indexed_any(
     counts: &mut [u64; 8],
     hits: &mut [u64],
 ) {
-    let points = &points[..nzy.len()];
-    let corner = |i: usize| {
-        let p = points[i];
-        [p[0], p[1], p[2]]
-    };
+    let (xy, z) = (&xy[..nzy.len()], &z[..nzy.len()]);
     classify(
         view,
         idx,
         nzy,
-        |_, [ia, ib, ic]| [corner(ia), corner(ib), corner(ic)],
+        #[inline(always)]
+        |_, [ia, ib, ic]| {
+            let (a, b, c) = (xy[ia], xy[ib], xy[ic]);
+            [
+                [a as u32 as i32, (a >> 32) as u32 as i32, z[ia]],
+                [b as u32 as i32, (b >> 32) as u32 as i32, z[ib]],
+                [c as u32 as i32, (c >> 32) as u32 as i32, z[ic]],
+            ]
+        },
         cull_back,
         out,
         counts,

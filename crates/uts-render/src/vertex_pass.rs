@@ -104,9 +104,15 @@ unsafe fn run_avx512<const INSIDE: bool>(
 #[inline(always)]
 fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: &mut VertexOut) {
     let n = n.min(MAX_VERTICES);
+    let qp = &q.p[..n];
     run_slices::<INSIDE>(
         view,
-        &q.p[..n],
+        n,
+        #[inline(always)]
+        |i| {
+            let [x, y, z, _] = qp[i];
+            [x, y, z]
+        },
         VertexCols {
             z: &mut out.z[..n],
             y: &mut out.y[..n],
@@ -135,35 +141,65 @@ pub struct VertexCols<'a> {
     pub nzy: &'a mut [u64],
 }
 
-/// [`run`] over a vertex slice of any length into borrowed columns (the
-/// `paper` path over a block's whole vertex list, paper.rs).
-pub fn run_cols<const INSIDE: bool>(view: &LatticeView, q: &[[i32; 4]], out: VertexCols<'_>) {
+/// [`run`] over a vertex list of any length given as the columns `xy`
+/// (`x | y << 32`, as `u32`s) and `z` (as long), into borrowed columns (the
+/// `paper` path over a block's whole vertex list, paper_strips.rs).
+pub fn run_cols<const INSIDE: bool>(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    out: VertexCols<'_>,
+) {
     #[cfg(target_arch = "x86_64")]
     {
         if crate::cpu_features::has_avx512() {
             // SAFETY: the CPU has every feature `run_cols_avx512` is
             // compiled for (F, DQ, VL, BW), checked just above.
-            unsafe { run_cols_avx512::<INSIDE>(view, q, out) };
+            unsafe { run_cols_avx512::<INSIDE>(view, xy, z, out) };
             return;
         }
     }
-    run_slices::<INSIDE>(view, q, out);
+    run_cols_any::<INSIDE>(view, xy, z, out);
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
 unsafe fn run_cols_avx512<const INSIDE: bool>(
     view: &LatticeView,
-    q: &[[i32; 4]],
+    xy: &[u64],
+    z: &[i32],
     out: VertexCols<'_>,
 ) {
-    run_slices::<INSIDE>(view, q, out);
+    run_cols_any::<INSIDE>(view, xy, z, out);
 }
 
-/// Stage 1 and the pointers of every vertex of `qp` into `out`.
 #[inline(always)]
-fn run_slices<const INSIDE: bool>(view: &LatticeView, qp: &[[i32; 4]], out: VertexCols<'_>) {
-    let n = qp.len();
+fn run_cols_any<const INSIDE: bool>(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    out: VertexCols<'_>,
+) {
+    let n = xy.len().min(z.len());
+    let (xy, z) = (&xy[..n], &z[..n]);
+    run_slices::<INSIDE>(
+        view,
+        n,
+        #[inline(always)]
+        |i| [xy[i] as u32 as i32, (xy[i] >> 32) as u32 as i32, z[i]],
+        out,
+    );
+}
+
+/// Stage 1 and the pointers of vertices `0..n` (`point(i)`: vertex `i`'s
+/// lattice point) into `out`.
+#[inline(always)]
+fn run_slices<const INSIDE: bool>(
+    view: &LatticeView,
+    n: usize,
+    point: impl Fn(usize) -> [i32; 3],
+    out: VertexCols<'_>,
+) {
     let c = view;
     let (w1, h1, e_near) = (view.width - 1, view.height - 1, view.e_near);
     // All-ones when `W - 1` (`H - 1`) is odd, and its half.
@@ -183,7 +219,7 @@ fn run_slices<const INSIDE: bool>(view: &LatticeView, qp: &[[i32; 4]], out: Vert
     // Two loops, so that each keeps its values in registers and more
     // iterations overlap: stage 1, then the pointers.
     for i in 0..n {
-        let [px, py, pz, _] = qp[i];
+        let [px, py, pz] = point(i);
         let d0 = (px as i64).wrapping_sub(c.h_i[0]);
         let d1 = (py as i64).wrapping_sub(c.h_i[1]);
         let d2 = (pz as i64).wrapping_sub(c.h_i[2]);
@@ -235,8 +271,7 @@ fn run_slices<const INSIDE: bool>(view: &LatticeView, qp: &[[i32; 4]], out: Vert
             if e == i64::MIN || e <= e_near {
                 continue;
             }
-            let [px, py, pz, _] = qp[i];
-            let [z, y, _] = view.project(&[px, py, pz]);
+            let [z, y, _] = view.project(&point(i));
             let e2 = 2 * e;
             let nz = ceil_div_int(2 * z + w1 * e, e2).clamp(-CLAMP, CLAMP) as i32;
             let ny = ceil_div_int(2 * y + h1 * e, e2).clamp(-CLAMP, CLAMP) as i32;

@@ -469,7 +469,7 @@ fn parallel_decode_and_draw_equals_the_sequential_stream() {
                             if i % 2 == 1 {
                                 // Every other block as a vertex list and
                                 // corner indices (three per triangle).
-                                let pts = tris.iter().flatten().map(|p| [p[0], p[1], p[2], 0]);
+                                let pts = tris.iter().flatten().copied();
                                 let corners = (0..tris.len() as u16)
                                     .map(|k| [3 * k, 3 * k + 1, 3 * k + 2, 0]);
                                 out.strips =
