@@ -5,13 +5,14 @@
 //! its first step. The decoder already knows which vertices a strip
 //! shares (the record's control bit), so the vertex list is not rebuilt
 //! by comparing the corners of consecutive triangles, and the decoded
-//! block is about 20 bytes a triangle (a 16-byte vertex and an 8-byte
-//! index word per record) instead of 36.
+//! block is about 20 bytes a triangle (a vertex as an `x | y << 32` and a
+//! `z` column entry, and an 8-byte index word, per record) instead of 36.
 //!
 //! Per block: stage 1 and the pointers of every listed vertex in one
 //! [`crate::vertex_pass::run_cols`] run (SIMD), then every triangle's
 //! outcome ([`crate::triangle_pass::run_indexed`], SIMD, corners gathered
-//! from the vertex list), 256 triangles at a time, then the hits and
+//! from the vertex list's columns: 9 gathers per 8 triangles, of `x | y`,
+//! `z` and the pointer word), 256 triangles at a time, then the hits and
 //! splits one by one. Same frame-buffer writes and counters as
 //! [`crate::paper::draw`] on the block's triangles
 //! (`strips_equal_the_per_triangle_stages`, property-tested for the
