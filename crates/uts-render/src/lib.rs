@@ -6,7 +6,9 @@
 //!
 //! - [`Method::Paper`]: the article's stages 1-4 in integer arithmetic
 //!   (transform.rs, paper.rs) with Sierpinski subdivision on the fly
-//!   (sierpinski.rs, formulas (13), (14));
+//!   (sierpinski.rs, formulas (13), (14)); paper-profile blocks decoded
+//!   straight into its vertex list (`uts_format::IndexedStrips`) are drawn
+//!   by paper_strips.rs;
 //! - [`Method::Exact`]: the same stream rasterized with integer edge
 //!   functions and a top-left rule (exact.rs);
 //! - [`Method::Reference`]: Möller-Trumbore over a BVH in floating point
