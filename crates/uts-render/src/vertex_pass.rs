@@ -124,7 +124,7 @@ fn run_any<const INSIDE: bool>(view: &LatticeView, q: &VertexIn, n: usize, out: 
     );
 }
 
-/// The output columns of one run of [`run_slices`] (each at least as long
+/// The output columns of one run of [`run_cols`] (each at least as long
 /// as its input): the fields of [`VertexOut`], borrowed.
 pub struct VertexCols<'a> {
     /// `z'`.
