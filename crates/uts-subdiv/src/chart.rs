@@ -33,7 +33,12 @@
 //! polygon; a constrained Delaunay triangulation of them, of which only
 //! the faces inside the polygon are kept; then the refinement of
 //! [`crate::tessellate`] (longest mapped 3D edge first, midpoint insertion)
-//! until every chord is within the target. A 2D point maps to 3D through
+//! until every chord is within the target. The lattice's *core* (cells
+//! whose three corners were kept and whose mapped edges are within the
+//! target) is triangulated directly, cell by cell; only the other points
+//! and the core's border points go through the CDT, with the core's
+//! border as constraints (about two thirds of a chart's points skip the
+//! CDT on spot and the bunny). A 2D point maps to 3D through
 //! the projected triangle that contains it: its barycentrics there, in
 //! that triangle's scheme patch (patches agree on the smooth edges between
 //! them, so the surface is continuous).
@@ -650,10 +655,89 @@ pub fn interior_points(
     inside: &dyn Fn(DVec2) -> bool,
     mut f: impl FnMut(DVec2),
 ) {
+    interior_points_tagged(ring, h, inside, |p, _| f(p));
+}
+
+/// The frame of a chart's equilateral lattice: point `(i, j)` lies at
+/// `o + u (shift(j) + i h) + v (yf + j dy)`, `shift(j)` = `xs`, plus
+/// `h / 2` on odd rows.
+#[derive(Clone, Copy, Debug)]
+pub struct LatticeFrame {
+    o: DVec2,
+    u: DVec2,
+    v: DVec2,
+    h: f64,
+    dy: f64,
+    yf: f64,
+    xs: f64,
+}
+
+impl LatticeFrame {
+    #[inline]
+    fn shift(&self, j: i64) -> f64 {
+        self.xs
+            + if j.rem_euclid(2) == 1 {
+                0.5 * self.h
+            } else {
+                0.0
+            }
+    }
+
+    /// The lattice cell (three corners, counter-clockwise) that contains
+    /// `p` (on a lattice line: either side's).
+    fn cell_at(&self, p: DVec2) -> [(i64, i64); 3] {
+        let d = p - self.o;
+        let (x, y) = (d.dot(self.u), d.dot(self.v));
+        let yr = (y - self.yf) / self.dy;
+        let j = yr.floor();
+        let t = yr - j;
+        let j = j as i64;
+        let even = j.rem_euclid(2) == 0;
+        let delta = if even { 0.5 * self.h } else { -0.5 * self.h };
+        let xr = (x - self.shift(j) - t * delta) / self.h;
+        let i = xr.floor();
+        let f = xr - i;
+        let i = i as i64;
+        if even {
+            if f + t < 1.0 {
+                [(i, j), (i + 1, j), (i, j + 1)]
+            } else {
+                [(i + 1, j), (i + 1, j + 1), (i, j + 1)]
+            }
+        } else if f > t {
+            [(i, j), (i + 1, j), (i + 1, j + 1)]
+        } else {
+            [(i, j), (i + 1, j + 1), (i, j + 1)]
+        }
+    }
+}
+
+/// The six lattice neighbours of `(i, j)`, counter-clockwise from `+u`.
+#[inline]
+fn lattice_neighbours(i: i64, j: i64) -> [(i64, i64); 6] {
+    let o = if j.rem_euclid(2) == 0 { -1 } else { 0 };
+    [
+        (i + 1, j),
+        (i + o + 1, j + 1),
+        (i + o, j + 1),
+        (i - 1, j),
+        (i + o, j - 1),
+        (i + o + 1, j - 1),
+    ]
+}
+
+/// [`interior_points`], with each lattice point's `(i, j)` in the frame
+/// it returns (`None` for the boundary layer's points).
+pub fn interior_points_tagged(
+    ring: &Ring2,
+    h: f64,
+    inside: &dyn Fn(DVec2) -> bool,
+    mut f: impl FnMut(DVec2, Option<(i64, i64)>),
+) -> Option<LatticeFrame> {
     let ns = ring.side_start.len() - 1;
     let b = ring.len();
     if h.is_nan() || h <= 0.0 || ns < 3 {
-        return;
+        return None;
     }
     struct S {
         a: DVec2,
@@ -729,7 +813,7 @@ pub fn interior_points(
             }
             if keep {
                 layer.push(p);
-                f(p);
+                f(p, None);
             }
         }
     }
@@ -793,15 +877,34 @@ pub fn interior_points(
             if !inside(p) {
                 continue;
             }
-            f(p);
+            f(p, Some((i, j)));
         }
     }
+    Some(LatticeFrame {
+        o,
+        u,
+        v,
+        h,
+        dy,
+        yf,
+        xs,
+    })
 }
 
 /// Tessellates a chart (see the module doc) into `out`: ring `ring` (2D)
 /// with 3D points `ring_p`, lattice spacing `h`; `map(p)` gives a 2D
 /// point's 3D position and interpolated input normal. Returns false when
 /// the triangulation or the refinement fails (the caller then falls back).
+///
+/// The lattice's *core* (its cells whose three corners were all kept) is
+/// triangulated directly, cell by cell; only the points outside it and on
+/// its border go through the CDT, with the core's border edges as
+/// constraints (faces of the CDT inside the core are dropped, and its
+/// edges there are never refined). That is the same triangulation the CDT
+/// of all points would give where the lattice cells are Delaunay, at a
+/// fraction of the insertions. Where a core edge's mapped chord is over
+/// the target (the lattice would need refinement inside), every point
+/// goes through the CDT instead.
 pub fn tessellate_chart(
     dom: &Domain,
     ring: &Ring2,
@@ -813,15 +916,31 @@ pub fn tessellate_chart(
 ) -> bool {
     out.reset();
     let b = ring.len();
-    let mut pts: Vec<Point2<f64>> = Vec::with_capacity(2 * b + 16);
-    pts.extend(ring.p.iter().map(|p| Point2::new(p.x, p.y)));
     let inside = |p: DVec2| dom.inside(p, 1e-9);
-    interior_points(ring, h, &inside, |p| {
-        pts.push(Point2::new(p.x, p.y));
-        let (x, n) = map(p);
+    let mut p2: Vec<DVec2> = Vec::with_capacity(2 * b + 16);
+    let mut tag: Vec<Option<(i64, i64)>> = Vec::with_capacity(2 * b + 16);
+    let frame = interior_points_tagged(ring, h, &inside, |p, t| {
+        p2.push(p);
+        tag.push(t);
+    });
+    let mut x3: Vec<(DVec3, DVec3)> = Vec::with_capacity(p2.len());
+    x3.extend(p2.iter().map(|&p| map(p)));
+    if let Some(core) = frame.and_then(|fr| Core::new(fr, &tag, &x3, target_m)) {
+        if core.interior_count > 0 {
+            if tessellate_with_core(ring, ring_p, &p2, &tag, &x3, &core, map, target_m, out) {
+                return true;
+            }
+            out.reset();
+        }
+    }
+    // Every point through the CDT.
+    let mut pts: Vec<Point2<f64>> = Vec::with_capacity(b + p2.len());
+    pts.extend(ring.p.iter().map(|p| Point2::new(p.x, p.y)));
+    pts.extend(p2.iter().map(|p| Point2::new(p.x, p.y)));
+    for &(x, n) in &x3 {
         out.interior_p.push(x);
         out.interior_n.push(n);
-    });
+    }
     let n0 = pts.len();
     // Incremental insertion in this order, then the ring's constraints:
     // spade's constrained bulk load inserts the vertices it skips (outside
@@ -851,7 +970,313 @@ pub fn tessellate_chart(
         out.interior_n.push(n);
     };
     let keep = |v: [u32; 3]| v.iter().any(|&i| i >= bu) || ring.face_inside(v);
-    refine(b, ring_p, target_m, &mut cdt, &skip, &mut add, &keep, out)
+    refine(
+        b,
+        ring_p,
+        target_m,
+        &mut cdt,
+        &skip,
+        &mut add,
+        &keep,
+        (0, 0),
+        out,
+    )
+}
+
+/// The kept lattice points of a chart indexed by `(i, j)`, and its core:
+/// the cells whose three corners are all kept and whose three mapped
+/// edges are within the target.
+struct Core {
+    frame: LatticeFrame,
+    i0: i64,
+    j0: i64,
+    w: i64,
+    ht: i64,
+    /// Interior point number (emission order) at each `(i, j)`, or MAX.
+    at: Vec<u32>,
+    /// Per interior point: its lattice neighbours (MAX: none).
+    nb: Vec<[u32; 6]>,
+    /// Per interior point: bit `d` set when the edge to neighbour `d`
+    /// (`d` < 3) exists and its mapped chord is within the target.
+    ok: Vec<u8>,
+    /// Per interior point: all six cells around it are core cells (so it
+    /// is not in the CDT).
+    interior: Vec<bool>,
+    interior_count: usize,
+    /// Core cells, corners as interior point numbers, counter-clockwise.
+    cells: Vec<[u32; 3]>,
+}
+
+impl Core {
+    /// None when the lattice has too few points or its index box is much
+    /// larger than its points.
+    fn new(
+        frame: LatticeFrame,
+        tag: &[Option<(i64, i64)>],
+        x3: &[(DVec3, DVec3)],
+        target_m: f64,
+    ) -> Option<Core> {
+        let (mut i0, mut i1, mut j0, mut j1) = (i64::MAX, i64::MIN, i64::MAX, i64::MIN);
+        let mut n_lat = 0usize;
+        for &(i, j) in tag.iter().flatten() {
+            i0 = i0.min(i);
+            i1 = i1.max(i);
+            j0 = j0.min(j);
+            j1 = j1.max(j);
+            n_lat += 1;
+        }
+        if n_lat < 7 {
+            return None;
+        }
+        let (w, ht) = (i1 - i0 + 1, j1 - j0 + 1);
+        if w * ht > 16 * n_lat as i64 + 4096 {
+            return None;
+        }
+        let mut at = vec![u32::MAX; (w * ht) as usize];
+        for (k, t) in tag.iter().enumerate() {
+            if let Some((i, j)) = *t {
+                at[((j - j0) * w + (i - i0)) as usize] = k as u32;
+            }
+        }
+        let n = tag.len();
+        let mut core = Core {
+            frame,
+            i0,
+            j0,
+            w,
+            ht,
+            at,
+            nb: vec![[u32::MAX; 6]; n],
+            ok: vec![0; n],
+            interior: vec![false; n],
+            interior_count: 0,
+            cells: Vec::new(),
+        };
+        for (k, t) in tag.iter().enumerate() {
+            let Some((i, j)) = *t else { continue };
+            let nb = lattice_neighbours(i, j).map(|(a, c)| core.get(a, c).unwrap_or(u32::MAX));
+            let p = x3[k].0;
+            let mut ok = 0u8;
+            for (d, &m) in nb.iter().enumerate().take(3) {
+                if m != u32::MAX && p.distance(x3[m as usize].0) <= target_m {
+                    ok |= 1 << d;
+                }
+            }
+            core.nb[k] = nb;
+            core.ok[k] = ok;
+        }
+        for (k, t) in tag.iter().enumerate() {
+            if t.is_none() {
+                continue;
+            }
+            let around = [0, 1, 2, 3, 4, 5].map(|d| core.cell_core(k as u32, d));
+            let all = around.iter().all(|&c| c);
+            core.interior[k] = all;
+            core.interior_count += all as usize;
+            let nb = core.nb[k];
+            // The cell above edge (i, j)-(i+1, j) and the one below it.
+            if around[0] {
+                core.cells.push([k as u32, nb[0], nb[1]]);
+            }
+            if around[5] {
+                core.cells.push([k as u32, nb[5], nb[0]]);
+            }
+        }
+        Some(core)
+    }
+
+    #[inline]
+    fn get(&self, i: i64, j: i64) -> Option<u32> {
+        let (a, c) = (i - self.i0, j - self.j0);
+        if a < 0 || c < 0 || a >= self.w || c >= self.ht {
+            return None;
+        }
+        let k = self.at[(c * self.w + a) as usize];
+        (k != u32::MAX).then_some(k)
+    }
+
+    /// The edge from lattice point `k` to its neighbour in direction `d`
+    /// (0..6) exists and is within the target.
+    #[inline]
+    fn edge_ok(&self, k: u32, d: usize) -> bool {
+        if d < 3 {
+            self.ok[k as usize] & (1 << d) != 0
+        } else {
+            let m = self.nb[k as usize][d];
+            m != u32::MAX && self.ok[m as usize] & (1 << (d - 3)) != 0
+        }
+    }
+
+    /// True when the cell between lattice point `k`'s neighbours `d` and
+    /// `d + 1` is a core cell.
+    #[inline]
+    fn cell_core(&self, k: u32, d: usize) -> bool {
+        let e = (d + 1) % 6;
+        let a = self.nb[k as usize][d];
+        a != u32::MAX
+            && self.nb[k as usize][e] != u32::MAX
+            && self.edge_ok(k, d)
+            && self.edge_ok(k, e)
+            && self.edge_ok(a, (d + 2) % 6)
+    }
+
+    /// True when the cell containing `p` is a core cell.
+    fn core_at(&self, p: DVec2) -> bool {
+        let c = self.frame.cell_at(p);
+        let Some(k) = self.get(c[0].0, c[0].1) else {
+            return false;
+        };
+        // The cell's corners 1 and 2 are consecutive neighbours of its
+        // corner 0 (counter-clockwise).
+        let nb = self.nb[k as usize];
+        let (Some(x), Some(y)) = (self.get(c[1].0, c[1].1), self.get(c[2].0, c[2].1)) else {
+            return false;
+        };
+        (0..6).any(|d| nb[d] == x && nb[(d + 1) % 6] == y && self.cell_core(k, d))
+    }
+
+    /// For lattice points `a`, `c`: whether their edge borders a core cell
+    /// on either side; None when they are not neighbours.
+    fn core_edge(&self, a: u32, c: u32) -> Option<bool> {
+        let d = self.nb[a as usize].iter().position(|&x| x == c)?;
+        Some(self.cell_core(a, d) || self.cell_core(a, (d + 5) % 6))
+    }
+}
+
+/// [`tessellate_chart`] with the lattice core triangulated directly (see
+/// its doc). Returns false when the CDT or the refinement fails.
+#[allow(clippy::too_many_arguments)]
+fn tessellate_with_core(
+    ring: &Ring2,
+    ring_p: &[DVec3],
+    p2: &[DVec2],
+    tag: &[Option<(i64, i64)>],
+    x3: &[(DVec3, DVec3)],
+    core: &Core,
+    map: &dyn Fn(DVec2) -> (DVec3, DVec3),
+    target_m: f64,
+    out: &mut Tess,
+) -> bool {
+    use spade::handles::FixedVertexHandle as V;
+    let b = ring.len();
+    let bu = b as u32;
+    // CDT vertex `b + s` is interior point `sp[s]`; `local[k]` is the CDT
+    // vertex of interior point `k` (MAX: core interior).
+    let mut sp: Vec<u32> = Vec::with_capacity(p2.len() - core.interior_count);
+    let mut local = vec![u32::MAX; p2.len()];
+    for (k, l) in local.iter_mut().enumerate() {
+        if !core.interior[k] {
+            *l = bu + sp.len() as u32;
+            sp.push(k as u32);
+        }
+    }
+    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    for p in &ring.p {
+        if cdt.insert(Point2::new(p.x, p.y)).is_err() {
+            return false;
+        }
+    }
+    for &k in &sp {
+        let p = p2[k as usize];
+        if cdt.insert(Point2::new(p.x, p.y)).is_err() {
+            return false;
+        }
+        let (x, n) = x3[k as usize];
+        out.interior_p.push(x);
+        out.interior_n.push(n);
+    }
+    if cdt.num_vertices() != b + sp.len() {
+        return false;
+    }
+    for r in 0..b {
+        let (x, y) = (V::from_index(r), V::from_index((r + 1) % b));
+        if cdt.try_add_constraint(x, y).len() != 1 {
+            return false;
+        }
+    }
+    // The core's border: edges with a core cell on exactly one side.
+    for (k, t) in tag.iter().enumerate() {
+        if t.is_none() || core.interior[k] {
+            continue;
+        }
+        for d in 0..3 {
+            let m = core.nb[k][d];
+            if m == u32::MAX {
+                continue;
+            }
+            let left = core.cell_core(k as u32, d);
+            let right = core.cell_core(k as u32, (d + 5) % 6);
+            if left != right {
+                let (x, y) = (local[k], local[m as usize]);
+                if x == u32::MAX || y == u32::MAX {
+                    return false;
+                }
+                let (x, y) = (V::from_index(x as usize), V::from_index(y as usize));
+                if cdt.try_add_constraint(x, y).len() != 1 {
+                    return false;
+                }
+            }
+        }
+    }
+    let n_sp = sp.len() as u32;
+    let lattice_of = |v: u32| -> Option<(u32, (i64, i64))> {
+        if v < bu || v >= bu + n_sp {
+            return None;
+        }
+        let k = sp[(v - bu) as usize];
+        tag[k as usize].map(|t| (k, t))
+    };
+    let skip = |i: u32, j: u32| {
+        if j < bu {
+            return ring.same_side(i, j) || !ring.chord_inside(i, j);
+        }
+        let (Some((ki, _)), Some((kj, _))) = (lattice_of(i), lattice_of(j)) else {
+            return false;
+        };
+        match core.core_edge(ki, kj) {
+            Some(e) => e,
+            None => core.core_at((p2[ki as usize] + p2[kj as usize]) * 0.5),
+        }
+    };
+    let mut add = |m: DVec2, out: &mut Tess| {
+        let (x, n) = map(m);
+        out.interior_p.push(x);
+        out.interior_n.push(n);
+    };
+    let keep = |v: [u32; 3]| {
+        let l = v.map(lattice_of);
+        if let [Some(a), Some(c), Some(d)] = l {
+            let m = (p2[a.0 as usize] + p2[c.0 as usize] + p2[d.0 as usize]) / 3.0;
+            return !core.core_at(m);
+        }
+        v.iter().any(|&i| i >= bu) || ring.face_inside(v)
+    };
+    if !refine(
+        b,
+        ring_p,
+        target_m,
+        &mut cdt,
+        &skip,
+        &mut add,
+        &keep,
+        (core.interior_count, core.cells.len()),
+        out,
+    ) {
+        return false;
+    }
+    // The core's inner points after the CDT's (and its refinement's), then
+    // its cells.
+    for k in 0..p2.len() {
+        if core.interior[k] {
+            local[k] = (b + out.interior_p.len()) as u32;
+            let (x, n) = x3[k];
+            out.interior_p.push(x);
+            out.interior_n.push(n);
+        }
+    }
+    out.triangles
+        .extend(core.cells.iter().map(|c| c.map(|k| local[k as usize])));
+    true
 }
 
 /// The fallback of a chart whose triangulation failed: a fan of the ring
@@ -875,6 +1300,48 @@ mod tests {
         assert!(segments_meet(p(0., 0.), p(2., 2.), p(0., 2.), p(2., 0.)));
         assert!(segments_meet(p(0., 0.), p(2., 0.), p(1., 0.), p(1., 3.)));
         assert!(!segments_meet(p(0., 0.), p(1., 0.), p(2., 0.), p(3., 1.)));
+    }
+
+    #[test]
+    fn cell_at_finds_the_lattice_cell_around_a_point() {
+        let u = DVec2::new(0.6, 0.8);
+        let fr = LatticeFrame {
+            o: DVec2::new(0.3, -0.2),
+            u,
+            v: DVec2::new(-u.y, u.x),
+            h: 0.9,
+            dy: APEX * 0.9,
+            yf: 0.17,
+            xs: 0.05,
+        };
+        let at = |(i, j): (i64, i64)| {
+            fr.o + fr.u * (fr.shift(j) + i as f64 * fr.h) + fr.v * (fr.yf + j as f64 * fr.dy)
+        };
+        let mut s = 7u64;
+        for _ in 0..2000 {
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let x = ((s >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 20.0;
+            s = s.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let y = ((s >> 33) as f64 / (1u64 << 31) as f64 - 0.5) * 20.0;
+            let p = DVec2::new(x, y);
+            let c = fr.cell_at(p).map(at);
+            // Counter-clockwise, equilateral, and containing p.
+            let a2 = (c[1] - c[0]).perp_dot(c[2] - c[0]);
+            assert!((a2 - 2.0 * 0.25 * 3f64.sqrt() * 0.81).abs() < 1e-9, "{a2}");
+            for k in 0..3 {
+                let (a, b) = (c[k], c[(k + 1) % 3]);
+                assert!((b - a).perp_dot(p - a) >= -1e-9, "{p:?} outside {c:?}");
+            }
+        }
+        // Each cell's corners 1 and 2 are consecutive neighbours of corner 0.
+        for (i, j) in [(0, 0), (3, 1), (-2, -1), (5, -4)] {
+            let nb = lattice_neighbours(i, j);
+            for d in 0..6 {
+                let (a, b) = (at(nb[d]), at(nb[(d + 1) % 6]));
+                assert!((a - at((i, j))).length() - 0.9 < 1e-9);
+                assert!((a.distance(b) - 0.9).abs() < 1e-9);
+            }
+        }
     }
 
     #[test]

@@ -472,7 +472,17 @@ fn refine_sequential(
         out.interior_p.push(eval(bc));
     };
     let keep = |v: [u32; 3]| !(v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v));
-    refine(b, ring_p, target_m, cdt, &skip, &mut add, &keep, out)
+    refine(
+        b,
+        ring_p,
+        target_m,
+        cdt,
+        &skip,
+        &mut add,
+        &keep,
+        (0, 0),
+        out,
+    )
 }
 
 /// The refinement of [`refine_sequential`] for any ring of `b` points
@@ -480,8 +490,9 @@ fn refine_sequential(
 /// in `out.interior_p` (CDT vertex `b + i`). `skip(i, j)` (with `i < j`)
 /// exempts an edge (a ring segment, or an edge outside the domain); `add`
 /// appends a new point's data to `out` from its 2D position; `keep` says
-/// which faces are output. Returns false when a cap or the count identity
-/// `B + 2 I - 2` fails.
+/// which faces are output. `extra` = (points, triangles) the caller adds
+/// outside the CDT (a chart's lattice core), counted in the identity.
+/// Returns false when a cap or the count identity `B + 2 I - 2` fails.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn refine(
     b: usize,
@@ -491,6 +502,7 @@ pub(crate) fn refine(
     skip: &dyn Fn(u32, u32) -> bool,
     add: &mut dyn FnMut(DVec2, &mut Tess),
     keep: &dyn Fn([u32; 3]) -> bool,
+    extra: (usize, usize),
     out: &mut Tess,
 ) -> bool {
     use spade::handles::FixedVertexHandle as V;
@@ -531,7 +543,7 @@ pub(crate) fn refine(
             heap.push(Long(l, i, j));
         }
     }
-    let cap = 8 * cdt.num_vertices() + 64;
+    let cap = 8 * (cdt.num_vertices() + extra.0) + 64;
     while let Some(Long(_, i, j)) = heap.pop() {
         if cdt
             .get_edge_from_neighbors(V::from_index(i as usize), V::from_index(j as usize))
@@ -574,8 +586,8 @@ pub(crate) fn refine(
         }
         out.triangles.push(v);
     }
-    let interior = cdt.num_vertices() - b;
-    out.triangles.len() == b + 2 * interior - 2
+    let interior = cdt.num_vertices() - b + extra.0;
+    out.triangles.len() + extra.1 == b + 2 * interior - 2
 }
 
 /// Strip triangulation of the ring without interior points: `B - 2`
