@@ -134,13 +134,17 @@ impl Arc {
         };
         let (len, theta, st, ch, h) = (k.len, k.theta, k.st, k.ch, k.h);
         let psi = theta * (2.0 * t - 1.0);
-        // cos psi - cos theta = 2 sin((theta + psi)/2) sin((theta - psi)/2).
-        let x = 0.5 * len * psi.sin() / st;
-        let y = len * ((theta + psi) * 0.5).sin() * ((theta - psi) * 0.5).sin() / st;
+        // cos psi - cos theta = 2 sin a sin c with a = (theta + psi) / 2,
+        // c = (theta - psi) / 2 (no cancellation near the ends), and psi =
+        // a - c: two sincos give the point and the normal.
+        let (sa, ca) = ((theta + psi) * 0.5).sin_cos();
+        let (sc, cc) = ((theta - psi) * 0.5).sin_cos();
+        let (sp, cp) = (sa * cc - ca * sc, ca * cc + sa * sc);
+        let x = 0.5 * len * sp / st;
+        let y = len * sa * sc / st;
         let p = k.mid + ch * x + h * y;
         // In-plane arc normal, plus the endpoints' out-of-plane residuals.
-        let arc_n = |a: f64| h * a.cos() + ch * a.sin();
-        let n = (arc_n(psi) + k.r0 * (1.0 - t) + k.r1 * t).normalize_or(lerp_n(n0, n1));
+        let n = (h * cp + ch * sp + k.r0 * (1.0 - t) + k.r1 * t).normalize_or(lerp_n(n0, n1));
         ArcPoint { p, n }
     }
 }

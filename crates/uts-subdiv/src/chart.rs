@@ -979,6 +979,7 @@ pub fn tessellate_chart(
         &mut add,
         &keep,
         (0, 0),
+        0,
         out,
     )
 }
@@ -1143,6 +1144,27 @@ impl Core {
     }
 }
 
+/// Jitter of the interior points given to the CDT, in lattice spacings.
+/// Any four lattice points on an isosceles trapezoid are co-circular (and
+/// so are two ring points and the two layer points between them), so the
+/// CDT of the lattice's border points (around the core, where no point
+/// lies inside) fell to the exact `incircle` test again and again; a
+/// deterministic jitter this small leaves the fast test decisive. The
+/// points keep their exact 3D positions; only the refinement midpoints
+/// next to jittered points move by as much.
+const JITTER: f64 = 1e-7;
+
+/// A deterministic offset in `[-1, 1]^2` for lattice point `(i, j)`.
+fn jitter(i: i64, j: i64) -> DVec2 {
+    let mut z = (i as u64).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+        ^ (j as u64).wrapping_mul(0xc2b2_ae3d_27d4_eb4f);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^= z >> 31;
+    let u = |x: u64| (x & 0xffff_ffff) as f64 / 2_147_483_647.5 - 1.0;
+    DVec2::new(u(z), u(z >> 32))
+}
+
 /// [`tessellate_chart`] with the lattice core triangulated directly (see
 /// its doc). Returns false when the CDT or the refinement fails.
 #[allow(clippy::too_many_arguments)]
@@ -1170,14 +1192,41 @@ fn tessellate_with_core(
             sp.push(k as u32);
         }
     }
+    // Three helper vertices far outside first (CDT vertices 0..3), so that
+    // no point is inserted outside the hull: the ring's collinear points,
+    // inserted one by one outside it, sent most of their `incircle` tests
+    // to the exact fallback. Faces at the helpers are outside the ring and
+    // never kept; inside the ring (constrained) the triangulation is the
+    // same.
+    const FIRST: u32 = 3;
+    let (lo, hi) = ring
+        .p
+        .iter()
+        .fold((DVec2::INFINITY, DVec2::NEG_INFINITY), |(l, u), p| {
+            (l.min(*p), u.max(*p))
+        });
+    let (c, r) = ((lo + hi) * 0.5, (hi - lo).max_element() + 1.0);
     let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    for d in [
+        DVec2::new(0.0, 8.0),
+        DVec2::new(-6.928, -4.0),
+        DVec2::new(6.928, -4.0),
+    ] {
+        let p = c + d * r;
+        if cdt.insert(Point2::new(p.x, p.y)).is_err() {
+            return false;
+        }
+    }
     for p in &ring.p {
         if cdt.insert(Point2::new(p.x, p.y)).is_err() {
             return false;
         }
     }
+    let h = core.frame.h;
     for &k in &sp {
-        let p = p2[k as usize];
+        let mut p = p2[k as usize];
+        let (i, j) = tag[k as usize].unwrap_or((k as i64, 1 << 40));
+        p += jitter(i, j) * (JITTER * h);
         if cdt.insert(Point2::new(p.x, p.y)).is_err() {
             return false;
         }
@@ -1185,12 +1234,12 @@ fn tessellate_with_core(
         out.interior_p.push(x);
         out.interior_n.push(n);
     }
-    if cdt.num_vertices() != b + sp.len() {
+    if cdt.num_vertices() != FIRST as usize + b + sp.len() {
         return false;
     }
-    for r in 0..b {
-        let (x, y) = (V::from_index(r), V::from_index((r + 1) % b));
-        if cdt.try_add_constraint(x, y).len() != 1 {
+    let vid = |i: u32| V::from_index((i + FIRST) as usize);
+    for r in 0..bu {
+        if cdt.try_add_constraint(vid(r), vid((r + 1) % bu)).len() != 1 {
             return false;
         }
     }
@@ -1211,8 +1260,7 @@ fn tessellate_with_core(
                 if x == u32::MAX || y == u32::MAX {
                     return false;
                 }
-                let (x, y) = (V::from_index(x as usize), V::from_index(y as usize));
-                if cdt.try_add_constraint(x, y).len() != 1 {
+                if cdt.try_add_constraint(vid(x), vid(y)).len() != 1 {
                     return false;
                 }
             }
@@ -1260,6 +1308,7 @@ fn tessellate_with_core(
         &mut add,
         &keep,
         (core.interior_count, core.cells.len()),
+        FIRST,
         out,
     ) {
         return false;

@@ -481,6 +481,7 @@ fn refine_sequential(
         &mut add,
         &keep,
         (0, 0),
+        0,
         out,
     )
 }
@@ -492,6 +493,8 @@ fn refine_sequential(
 /// appends a new point's data to `out` from its 2D position; `keep` says
 /// which faces are output. `extra` = (points, triangles) the caller adds
 /// outside the CDT (a chart's lattice core), counted in the identity.
+/// The CDT's first `first` vertices are helpers outside everything (no
+/// part of the output; the ring is CDT vertex `first..first + b`).
 /// Returns false when a cap or the count identity `B + 2 I - 2` fails.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn refine(
@@ -503,6 +506,7 @@ pub(crate) fn refine(
     add: &mut dyn FnMut(DVec2, &mut Tess),
     keep: &dyn Fn([u32; 3]) -> bool,
     extra: (usize, usize),
+    first: u32,
     out: &mut Tess,
 ) -> bool {
     use spade::handles::FixedVertexHandle as V;
@@ -532,8 +536,13 @@ pub(crate) fn refine(
         }
     };
     let mut heap = BinaryHeap::new();
+    let vid = |i: u32| V::from_index((i + first) as usize);
     for e in cdt.undirected_edges() {
         let [x, y] = e.vertices().map(|v| v.fix().index() as u32);
+        if x < first || y < first {
+            continue;
+        }
+        let (x, y) = (x - first, y - first);
         let (i, j) = (x.min(y), x.max(y));
         if skip(i, j) {
             continue;
@@ -545,22 +554,19 @@ pub(crate) fn refine(
     }
     let cap = 8 * (cdt.num_vertices() + extra.0) + 64;
     while let Some(Long(_, i, j)) = heap.pop() {
-        if cdt
-            .get_edge_from_neighbors(V::from_index(i as usize), V::from_index(j as usize))
-            .is_none()
-        {
+        if cdt.get_edge_from_neighbors(vid(i), vid(j)).is_none() {
             continue;
         }
         if out.fixups >= cap {
             return false;
         }
-        let pi = cdt.vertex(V::from_index(i as usize)).position();
-        let pj = cdt.vertex(V::from_index(j as usize)).position();
+        let pi = cdt.vertex(vid(i)).position();
+        let pj = cdt.vertex(vid(j)).position();
         let m = DVec2::new(0.5 * (pi.x + pj.x), 0.5 * (pi.y + pj.y));
         let before = cdt.num_vertices();
         // The midpoint lies on edge i-j: locating from i takes a step or
         // two, where the last-inserted vertex may be across the domain.
-        let Ok(vh) = cdt.insert_with_hint(Point2::new(m.x, m.y), V::from_index(i as usize)) else {
+        let Ok(vh) = cdt.insert_with_hint(Point2::new(m.x, m.y), vid(i)) else {
             return false;
         };
         if cdt.num_vertices() == before {
@@ -568,10 +574,14 @@ pub(crate) fn refine(
         }
         add(m, out);
         out.fixups += 1;
-        let v = vh.index() as u32;
+        let v = vh.index() as u32 - first;
         let pv = pos3(v, out);
         for e in cdt.vertex(vh).out_edges() {
             let w = e.to().fix().index() as u32;
+            if w < first {
+                continue;
+            }
+            let w = w - first;
             let l = pv.distance(pos3(w, out));
             if l > target_m && !skip(v.min(w), v.max(w)) {
                 heap.push(Long(l, v.min(w), v.max(w)));
@@ -581,12 +591,16 @@ pub(crate) fn refine(
     out.triangles.clear();
     for f in cdt.inner_faces() {
         let v = f.vertices().map(|h| h.fix().index() as u32);
+        if v.iter().any(|&i| i < first) {
+            continue;
+        }
+        let v = v.map(|i| i - first);
         if !keep(v) {
             continue;
         }
         out.triangles.push(v);
     }
-    let interior = cdt.num_vertices() - b + extra.0;
+    let interior = cdt.num_vertices() - first as usize - b + extra.0;
     out.triangles.len() + extra.1 == b + 2 * interior - 2
 }
 
