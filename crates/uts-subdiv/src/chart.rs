@@ -947,7 +947,10 @@ pub fn tessellate_chart(
     // the growing hull, as a non-convex ring has) in hash-set order, which
     // changes the triangulation of co-circular points from run to run.
     use spade::handles::FixedVertexHandle as V;
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    // Room for the refinement's points too (no regrowth of spade's lists).
+    let nv = n0 + n0 / 2 + 16;
+    let mut cdt =
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::with_capacity(nv, 3 * nv, 2 * nv);
     for p in pts {
         if cdt.insert(p).is_err() {
             return false;
@@ -1206,7 +1209,9 @@ fn tessellate_with_core(
             (l.min(*p), u.max(*p))
         });
     let (c, r) = ((lo + hi) * 0.5, (hi - lo).max_element() + 1.0);
-    let mut cdt = ConstrainedDelaunayTriangulation::<Point2<f64>>::new();
+    let nv = (FIRST as usize + b + sp.len()) * 2;
+    let mut cdt =
+        ConstrainedDelaunayTriangulation::<Point2<f64>>::with_capacity(nv, 3 * nv, 2 * nv);
     for d in [
         DVec2::new(0.0, 8.0),
         DVec2::new(-6.928, -4.0),
