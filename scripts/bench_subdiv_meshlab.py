@@ -5,11 +5,12 @@ to the same bound, timed in the same run on the same machine.
 For each model, Lmax = bounding-box diagonal / 1000 (issue 3). uts runs as a
 subprocess under /usr/bin/time -v (peak RSS), --uts-runs times (default 3;
 its time is prepare + plan + generate from --json, the best run is the one
-compared, every run is listed); MeshLab's midpoint filter splits edges
+compared, every run is listed; several binaries alternate run by run and
+are each compared with the same MeshLab run); MeshLab's midpoint filter splits edges
 longer than Lmax, repeated until the longest edge is below it (run once:
 only its filter calls are timed).
 
-    scripts/.venv/bin/python scripts/bench_subdiv_meshlab.py [--uts PATH] [--data DIR]
+    scripts/.venv/bin/python scripts/bench_subdiv_meshlab.py [--uts PATH [PATH ...]] [--data DIR]
         [--models stanford-bunny.obj spot.obj] [--divisor 1000] [--uts-runs 3]
         [--out docs/subdiv_bench.json]
 """
@@ -59,11 +60,12 @@ def run_uts(uts, path, out, lmax, scheme="arc"):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--uts", default="target/release/uts")
+    ap.add_argument("--uts", nargs="+", default=["target/release/uts"],
+                    help="one or more uts binaries (several: run alternately, each against the same MeshLab run)")
     ap.add_argument("--data", default=os.environ.get("UTS_TEST_DATA", "../shared/data"))
     ap.add_argument("--models", nargs="+", default=["stanford-bunny.obj", "spot.obj"])
     ap.add_argument("--divisor", type=float, default=1000.0)
-    ap.add_argument("--uts-runs", type=int, default=3, help="uts runs per model; the best is compared")
+    ap.add_argument("--uts-runs", type=int, default=3, help="uts runs per model and binary; the best is compared")
     ap.add_argument("--out", default="docs/subdiv_bench.json")
     a = ap.parse_args()
     rows = []
@@ -74,40 +76,45 @@ def main():
             ms.load_new_mesh(path)
             bb = ms.current_mesh().bounding_box()
             lmax = bb.diagonal() / a.divisor
-            runs = []
+            # The binaries alternate run by run (A B A B ...), so that the
+            # load of this shared machine falls on all of them alike.
+            runs = {u: [] for u in a.uts}
             for _ in range(max(1, a.uts_runs)):
-                j, wall, rss = run_uts(a.uts, path, os.path.join(tmp, "o.ply"), lmax)
-                sub_s = j["seconds"]["prepare"] + j["seconds"]["plan"] + j["seconds"]["generate"]
-                runs.append((sub_s, j, wall, rss))
-            uts_runs_s = [r[0] for r in runs]
-            sub_s, j, wall, rss = min(runs, key=lambda r: r[0])
-            rss = max(r[3] for r in runs)
+                for u in a.uts:
+                    j, wall, rss = run_uts(u, path, os.path.join(tmp, "o.ply"), lmax)
+                    sub_s = j["seconds"]["prepare"] + j["seconds"]["plan"] + j["seconds"]["generate"]
+                    runs[u].append((sub_s, j, wall, rss))
             mls, ml_s, it = meshlab_refine(path, lmax)
             m = mls.current_mesh()
-            row = {
-                "model": name,
-                "lmax_m": lmax,
-                "uts_triangles": j["output_triangles"],
-                "uts_ratio_to_ideal": j["output"]["ratio_to_ideal"],
-                "uts_longest_over_lmax": j["output"]["longest_edge_over_lmax"],
-                "uts_subdivide_s": sub_s,
-                "uts_subdivide_runs_s": uts_runs_s,
-                "uts_generate_s": j["seconds"]["generate"],
-                "uts_wall_s": wall,
-                "uts_tri_per_s": j["output_triangles"] / sub_s,
-                "uts_peak_rss_bytes": rss * 1024,
-                "uts_peak_rss_bytes_per_triangle": rss * 1024 / j["output_triangles"],
-                "meshlab_triangles": m.face_number(),
-                "meshlab_iterations": it,
-                "meshlab_longest_over_lmax": longest_edge(m) / lmax,
-                "meshlab_s": ml_s,
-                "meshlab_tri_per_s": m.face_number() / ml_s,
-            }
-            row["speedup"] = row["uts_tri_per_s"] / row["meshlab_tri_per_s"]
-            # The same ratio for the slowest uts run (how much the load moved it).
-            row["speedup_worst_uts_run"] = (j["output_triangles"] / max(uts_runs_s)) / row["meshlab_tri_per_s"]
-            print(json.dumps(row))
-            rows.append(row)
+            for u in a.uts:
+                uts_runs_s = [r[0] for r in runs[u]]
+                sub_s, j, wall, _ = min(runs[u], key=lambda r: r[0])
+                rss = max(r[3] for r in runs[u])
+                row = {
+                    "model": name,
+                    "uts": u,
+                    "lmax_m": lmax,
+                    "uts_triangles": j["output_triangles"],
+                    "uts_ratio_to_ideal": j["output"]["ratio_to_ideal"],
+                    "uts_longest_over_lmax": j["output"]["longest_edge_over_lmax"],
+                    "uts_subdivide_s": sub_s,
+                    "uts_subdivide_runs_s": uts_runs_s,
+                    "uts_generate_s": j["seconds"]["generate"],
+                    "uts_wall_s": wall,
+                    "uts_tri_per_s": j["output_triangles"] / sub_s,
+                    "uts_peak_rss_bytes": rss * 1024,
+                    "uts_peak_rss_bytes_per_triangle": rss * 1024 / j["output_triangles"],
+                    "meshlab_triangles": m.face_number(),
+                    "meshlab_iterations": it,
+                    "meshlab_longest_over_lmax": longest_edge(m) / lmax,
+                    "meshlab_s": ml_s,
+                    "meshlab_tri_per_s": m.face_number() / ml_s,
+                }
+                row["speedup"] = row["uts_tri_per_s"] / row["meshlab_tri_per_s"]
+                # The same ratio for the slowest uts run (how much the load moved it).
+                row["speedup_worst_uts_run"] = (j["output_triangles"] / max(uts_runs_s)) / row["meshlab_tri_per_s"]
+                print(json.dumps(row), flush=True)
+                rows.append(row)
     with open(a.out, "w") as f:
         json.dump(
             {
