@@ -472,7 +472,18 @@ fn refine_sequential(
         out.interior_p.push(eval(bc));
     };
     let keep = |v: [u32; 3]| !(v.iter().all(|&i| (i as usize) < b) && same_side(counts, &v));
-    refine(b, ring_p, target_m, cdt, &skip, &mut add, &keep, out)
+    refine(
+        b,
+        ring_p,
+        target_m,
+        cdt,
+        &skip,
+        &mut add,
+        &keep,
+        (0, 0),
+        0,
+        out,
+    )
 }
 
 /// The refinement of [`refine_sequential`] for any ring of `b` points
@@ -480,8 +491,11 @@ fn refine_sequential(
 /// in `out.interior_p` (CDT vertex `b + i`). `skip(i, j)` (with `i < j`)
 /// exempts an edge (a ring segment, or an edge outside the domain); `add`
 /// appends a new point's data to `out` from its 2D position; `keep` says
-/// which faces are output. Returns false when a cap or the count identity
-/// `B + 2 I - 2` fails.
+/// which faces are output. `extra` = (points, triangles) the caller adds
+/// outside the CDT (a chart's lattice core), counted in the identity.
+/// The CDT's first `first` vertices are helpers outside everything (no
+/// part of the output; the ring is CDT vertex `first..first + b`).
+/// Returns false when a cap or the count identity `B + 2 I - 2` fails.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn refine(
     b: usize,
@@ -491,6 +505,8 @@ pub(crate) fn refine(
     skip: &dyn Fn(u32, u32) -> bool,
     add: &mut dyn FnMut(DVec2, &mut Tess),
     keep: &dyn Fn([u32; 3]) -> bool,
+    extra: (usize, usize),
+    first: u32,
     out: &mut Tess,
 ) -> bool {
     use spade::handles::FixedVertexHandle as V;
@@ -520,8 +536,13 @@ pub(crate) fn refine(
         }
     };
     let mut heap = BinaryHeap::new();
+    let vid = |i: u32| V::from_index((i + first) as usize);
     for e in cdt.undirected_edges() {
         let [x, y] = e.vertices().map(|v| v.fix().index() as u32);
+        if x < first || y < first {
+            continue;
+        }
+        let (x, y) = (x - first, y - first);
         let (i, j) = (x.min(y), x.max(y));
         if skip(i, j) {
             continue;
@@ -531,24 +552,21 @@ pub(crate) fn refine(
             heap.push(Long(l, i, j));
         }
     }
-    let cap = 8 * cdt.num_vertices() + 64;
+    let cap = 8 * (cdt.num_vertices() + extra.0) + 64;
     while let Some(Long(_, i, j)) = heap.pop() {
-        if cdt
-            .get_edge_from_neighbors(V::from_index(i as usize), V::from_index(j as usize))
-            .is_none()
-        {
+        if cdt.get_edge_from_neighbors(vid(i), vid(j)).is_none() {
             continue;
         }
         if out.fixups >= cap {
             return false;
         }
-        let pi = cdt.vertex(V::from_index(i as usize)).position();
-        let pj = cdt.vertex(V::from_index(j as usize)).position();
+        let pi = cdt.vertex(vid(i)).position();
+        let pj = cdt.vertex(vid(j)).position();
         let m = DVec2::new(0.5 * (pi.x + pj.x), 0.5 * (pi.y + pj.y));
         let before = cdt.num_vertices();
         // The midpoint lies on edge i-j: locating from i takes a step or
         // two, where the last-inserted vertex may be across the domain.
-        let Ok(vh) = cdt.insert_with_hint(Point2::new(m.x, m.y), V::from_index(i as usize)) else {
+        let Ok(vh) = cdt.insert_with_hint(Point2::new(m.x, m.y), vid(i)) else {
             return false;
         };
         if cdt.num_vertices() == before {
@@ -556,10 +574,14 @@ pub(crate) fn refine(
         }
         add(m, out);
         out.fixups += 1;
-        let v = vh.index() as u32;
+        let v = vh.index() as u32 - first;
         let pv = pos3(v, out);
         for e in cdt.vertex(vh).out_edges() {
             let w = e.to().fix().index() as u32;
+            if w < first {
+                continue;
+            }
+            let w = w - first;
             let l = pv.distance(pos3(w, out));
             if l > target_m && !skip(v.min(w), v.max(w)) {
                 heap.push(Long(l, v.min(w), v.max(w)));
@@ -569,13 +591,17 @@ pub(crate) fn refine(
     out.triangles.clear();
     for f in cdt.inner_faces() {
         let v = f.vertices().map(|h| h.fix().index() as u32);
+        if v.iter().any(|&i| i < first) {
+            continue;
+        }
+        let v = v.map(|i| i - first);
         if !keep(v) {
             continue;
         }
         out.triangles.push(v);
     }
-    let interior = cdt.num_vertices() - b;
-    out.triangles.len() == b + 2 * interior - 2
+    let interior = cdt.num_vertices() - first as usize - b + extra.0;
+    out.triangles.len() + extra.1 == b + 2 * interior - 2
 }
 
 /// Strip triangulation of the ring without interior points: `B - 2`
