@@ -42,6 +42,8 @@ use crate::trailer::{
 enum Source<R: Read> {
     Raw(R),
     Zstd(Box<zstd::stream::read::Decoder<'static, std::io::BufReader<R>>>),
+    /// The raw block stream rebuilt from the split form (§2.3).
+    Split(std::io::Cursor<Vec<u8>>),
 }
 
 impl<R: Read> Read for Source<R> {
@@ -49,6 +51,7 @@ impl<R: Read> Read for Source<R> {
         match self {
             Source::Raw(r) => r.read(buf),
             Source::Zstd(r) => r.read(buf),
+            Source::Split(r) => r.read(buf),
         }
     }
 }
@@ -192,6 +195,9 @@ impl<R: Read> BlockReader<R> {
                     source,
                 })?,
             )),
+            Transport::ZstdSplit => {
+                Source::Split(std::io::Cursor::new(crate::transport_split::decompress(r)?))
+            }
         };
         Ok(BlockReader {
             src,

@@ -19,6 +19,9 @@ use crate::trailer::{end_bytes, IndexEntry, Totals};
 enum Sink<W: Write> {
     Raw(W),
     Zstd(zstd::stream::write::Encoder<'static, W>),
+    /// The raw block stream, held until [`Encoder::finish`] splits and
+    /// compresses it (format-spec §2.3).
+    Split(W, Vec<u8>, i32),
 }
 
 impl<W: Write> Sink<W> {
@@ -26,6 +29,10 @@ impl<W: Write> Sink<W> {
         match self {
             Sink::Raw(w) => w.write_all(b),
             Sink::Zstd(w) => w.write_all(b),
+            Sink::Split(_, buf, _) => {
+                buf.extend_from_slice(b);
+                Ok(())
+            }
         }
     }
 }
@@ -67,8 +74,10 @@ fn io(offset: u64) -> impl FnOnce(std::io::Error) -> FormatError {
 
 impl<W: Write> Encoder<W> {
     /// Writes the header and starts the block stream. With
-    /// `header.transport == Zstd`, `zstd_level` (1..=22) sets the
-    /// compression level of the block stream; it is ignored for raw.
+    /// `header.transport == Zstd` or `ZstdSplit`, `zstd_level` (1..=22)
+    /// sets the compression level of the block stream; it is ignored for
+    /// raw. `ZstdSplit` holds the raw block stream in memory until
+    /// [`Encoder::finish`].
     pub fn new(mut w: W, header: Header, zstd_level: i32) -> Result<Encoder<W>, FormatError> {
         let hb = header.to_bytes();
         crate::header::Header::from_bytes(&hb)
@@ -82,6 +91,7 @@ impl<W: Write> Encoder<W> {
                 z.include_checksum(true).map_err(io(HEADER_BYTES as u64))?;
                 Sink::Zstd(z)
             }
+            Transport::ZstdSplit => Sink::Split(w, Vec::new(), zstd_level),
         };
         Ok(Encoder {
             sink,
@@ -173,6 +183,14 @@ impl<W: Write> Encoder<W> {
             }
             Sink::Zstd(z) => {
                 let mut w = z.finish().map_err(io(self.summary.raw_bytes))?;
+                w.flush().map_err(io(self.summary.raw_bytes))?;
+                w
+            }
+            Sink::Split(w, raw, level) => {
+                let at = HEADER_BYTES as u64;
+                let mut w = w;
+                let form = crate::transport_split::compress(&raw, level).map_err(io(at))?;
+                w.write_all(&form).map_err(io(at))?;
                 w.flush().map_err(io(self.summary.raw_bytes))?;
                 w
             }

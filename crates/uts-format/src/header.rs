@@ -18,8 +18,9 @@ pub const MAGIC: [u8; 4] = *b"UTSF";
 /// Format constant: the newest version this crate writes and reads.
 /// Version 2 adds profile 2 (`compact2`); a file carries the lowest
 /// version that has its profile, so paper and compact files are version 1
-/// and unchanged.
-pub const VERSION: u16 = 2;
+/// and unchanged. Version 3 adds transport 2 (split zstd) for profile 2:
+/// a compact2 file carries version 3 exactly when its transport is 2.
+pub const VERSION: u16 = 3;
 /// Format constant: size of the file header in bytes.
 pub const HEADER_BYTES: usize = 128;
 /// Format constant: widest lattice coordinate, bits (`n_vertex <= 31`).
@@ -80,6 +81,41 @@ pub enum Transport {
     Raw,
     /// The block stream as one zstd frame (sequential decoding only).
     Zstd,
+    /// Version 3, profile 2 only: the block stream with every traversal
+    /// payload's fields moved into byte-aligned streams of one field kind
+    /// each, as one zstd frame (sequential decoding only; the decoder holds
+    /// the decompressed streams). See [`crate::transport_split`].
+    #[serde(rename = "zstd-split")]
+    ZstdSplit,
+}
+
+impl Transport {
+    /// The header code of the transport.
+    pub fn code(self) -> u8 {
+        match self {
+            Transport::Raw => 0,
+            Transport::Zstd => 1,
+            Transport::ZstdSplit => 2,
+        }
+    }
+
+    /// Lower-case name (as `uts info` prints it).
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::Raw => "raw",
+            Transport::Zstd => "zstd",
+            Transport::ZstdSplit => "zstd-split",
+        }
+    }
+}
+
+/// The format version of a file with this profile and transport (the
+/// lowest that has both).
+pub fn version_of(profile: Profile, transport: Transport) -> u16 {
+    match (profile, transport) {
+        (Profile::Compact2, Transport::ZstdSplit) => 3,
+        (p, _) => p.version(),
+    }
 }
 
 /// The view profile a file was made for (formula (1) inputs and the
@@ -148,12 +184,9 @@ impl Header {
     pub fn to_bytes(&self) -> [u8; HEADER_BYTES] {
         let mut b = [0u8; HEADER_BYTES];
         b[0..4].copy_from_slice(&MAGIC);
-        b[4..6].copy_from_slice(&self.profile.version().to_le_bytes());
+        b[4..6].copy_from_slice(&version_of(self.profile, self.transport).to_le_bytes());
         b[6] = self.profile.code();
-        b[7] = match self.transport {
-            Transport::Raw => 0,
-            Transport::Zstd => 1,
-        };
+        b[7] = self.transport.code();
         b[8] = self.n_vertex as u8;
         b[9] = self.paper_offset_bits as u8;
         b[10..14].copy_from_slice(&self.max_block_triangles.to_le_bytes());
@@ -215,19 +248,27 @@ impl Header {
                 ))
             }
         };
-        if version != profile.version() {
+        let transport = match b[7] {
+            0 => Transport::Raw,
+            1 => Transport::Zstd,
+            2 if profile == Profile::Compact2 => Transport::ZstdSplit,
+            t => {
+                return Err(bad(
+                    "transport",
+                    7,
+                    t,
+                    "0 (raw), 1 (zstd), or 2 (split zstd) for profile 2",
+                ))
+            }
+        };
+        if version != version_of(profile, transport) {
             return Err(bad(
                 "version",
                 4,
                 version,
-                "1 for profiles 0 and 1, 2 for profile 2",
+                "1 for profiles 0 and 1, 2 for profile 2 with transport 0 or 1, 3 for transport 2",
             ));
         }
-        let transport = match b[7] {
-            0 => Transport::Raw,
-            1 => Transport::Zstd,
-            t => return Err(bad("transport", 7, t, "0 (raw) or 1 (zstd)")),
-        };
         let n_vertex = b[8] as u32;
         if !(1..=MAX_N_VERTEX).contains(&n_vertex) {
             return Err(bad("n_vertex", 8, n_vertex, "1..=31"));

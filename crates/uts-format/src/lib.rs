@@ -45,6 +45,7 @@ pub mod profile_compact2;
 pub mod profile_paper;
 pub mod strip;
 pub mod trailer;
+pub mod transport_split;
 pub mod verify;
 
 pub use block::{BlockStats, BlockWidths, DecodedBlock};

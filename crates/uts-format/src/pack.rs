@@ -51,6 +51,9 @@ pub struct PackOptions {
     pub zstd_level: i32,
     /// Most triangles per block (1..=65535). Default 1024.
     pub max_block_triangles: u32,
+    /// With zstd transport and profile compact2: write transport 2 (split
+    /// zstd, format version 3) instead of 1. Default true.
+    pub zstd_split: bool,
     /// The view profile to record, when the file is made for one.
     pub view: Option<ViewRecord>,
 }
@@ -65,6 +68,7 @@ impl PackOptions {
             transport: Transport::Raw,
             zstd_level: DEFAULT_ZSTD_LEVEL,
             max_block_triangles: DEFAULT_BLOCK_TRIANGLES,
+            zstd_split: true,
             view: None,
         }
     }
@@ -81,11 +85,28 @@ impl PackOptions {
         self
     }
 
-    /// With zstd transport at `level`.
+    /// With zstd transport at `level` (for compact2: the split zstd
+    /// transport 2 unless [`PackOptions::with_zstd_split`] turns it off).
     pub fn with_zstd(mut self, level: i32) -> Self {
         self.transport = Transport::Zstd;
         self.zstd_level = level;
         self
+    }
+
+    /// Whether zstd transport of a compact2 file is the split transport 2
+    /// (default) or the plain zstd frame of transport 1.
+    pub fn with_zstd_split(mut self, split: bool) -> Self {
+        self.zstd_split = split;
+        self
+    }
+
+    /// The transport written: [`PackOptions::transport`], with zstd of a
+    /// compact2 file the split transport when `zstd_split` is set.
+    pub fn effective_transport(&self) -> Transport {
+        match (self.transport, self.profile) {
+            (Transport::Zstd, Profile::Compact2) if self.zstd_split => Transport::ZstdSplit,
+            (t, _) => t,
+        }
     }
 
     /// With a block size.
@@ -164,9 +185,15 @@ pub fn pack_mesh<W: Write>(
         )));
     }
     let (lattice, n_vertex, l_ts_m) = lattice_for(mesh, opts.lmax_m, opts.m)?;
+    let transport = opts.effective_transport();
+    if transport == Transport::ZstdSplit && opts.profile != Profile::Compact2 {
+        return Err(FormatError::InvalidInput(
+            "the split zstd transport is for profile compact2 only".into(),
+        ));
+    }
     let header = Header {
         profile: opts.profile,
-        transport: opts.transport,
+        transport,
         lattice,
         n_vertex,
         paper_offset_bits: match opts.profile {

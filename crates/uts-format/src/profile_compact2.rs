@@ -448,6 +448,85 @@ macro_rules! fail {
     }};
 }
 
+/// Analysis: one logged block (predictor, `(w_tangent, w_height,
+/// w_escape)`, `w_base`, index of its first op).
+#[doc(hidden)]
+pub type LoggedBlock = (u8, (u32, u32, u32), u32, usize);
+
+/// Analysis: the values of every field of the traversals encoded on this
+/// thread (see [`take_field_log`]).
+#[doc(hidden)]
+#[derive(Clone, Debug, Default)]
+pub struct FieldLog {
+    /// Per block: predictor, `(w_tangent, w_height, w_escape)`, `w_base`,
+    /// and the index of its first op in `ops`.
+    pub blocks: Vec<LoggedBlock>,
+    /// Op codes 0..=5 (C L E S R D), 6 for a component's base triangle.
+    pub ops: Vec<u8>,
+    /// S ops: direction and steps - 2.
+    pub splits: Vec<(u8, u32)>,
+    /// C ops: the residual, the frame case (0: a, b, o real; 1: a, b
+    /// real; 2: a only; 3: b only; 4: none) and the op index.
+    pub resid: Vec<([i64; 3], u8, usize)>,
+    /// Base vertices relative to the block box minimum.
+    pub base: Vec<[i32; 3]>,
+}
+
+thread_local! {
+    static FIELDS: std::cell::RefCell<FieldLog> = Default::default();
+}
+
+/// Analysis hook: the field values logged since the last call.
+#[doc(hidden)]
+pub fn take_field_log() -> FieldLog {
+    FIELDS.with(|a| std::mem::take(&mut *a.borrow_mut()))
+}
+
+fn log_fields(
+    recs: &[Rec],
+    ds: &[[i64; 3]],
+    dummy: &[bool],
+    pred: u8,
+    w3: (u32, u32, u32),
+    wb: u32,
+    lo: [i32; 3],
+) {
+    FIELDS.with(|f| {
+        let mut f = f.borrow_mut();
+        let first = f.ops.len();
+        f.blocks.push((pred, w3, wb, first));
+        let mut ds = ds.iter();
+        for r in recs {
+            match r {
+                Rec::Base(vs) => {
+                    f.ops.push(6);
+                    for v in vs {
+                        f.base.push([0, 1, 2].map(|k| v[k] - lo[k]));
+                    }
+                }
+                Rec::Op(op) => f.ops.push(*op as u8),
+                Rec::Split { backward, steps_m2 } => f.splits.push((*backward as u8, *steps_m2)),
+                Rec::Vertex { gate, .. } => {
+                    let d = *ds.next().expect("one residual per vertex");
+                    let case = match (
+                        dummy[gate.a as usize],
+                        dummy[gate.b as usize],
+                        dummy[gate.o as usize],
+                    ) {
+                        (false, false, false) => 0,
+                        (false, false, true) => 1,
+                        (false, true, _) => 2,
+                        (true, false, _) => 3,
+                        _ => 4,
+                    };
+                    let at = f.ops.len() - 1;
+                    f.resid.push((d, case, at));
+                }
+            }
+        }
+    });
+}
+
 thread_local! {
     static FAILS: std::cell::RefCell<[u64; 16]> = Default::default();
 }
@@ -721,6 +800,9 @@ fn encode_inner(
         }
     }
     let (_, pred, (wt, wh, we), ds) = best?;
+    if analysis_enabled() {
+        log_fields(&recs, &ds, &dummy, pred, (wt, wh, we), widths.base, lo);
+    }
     let kind = pred | (we as u8) << 2;
     widths.resid = wt;
     widths.index = wh;

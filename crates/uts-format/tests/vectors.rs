@@ -89,6 +89,28 @@ fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
             low_spike_grid(),
             PackOptions::new(0.0142).with_profile(Profile::Compact2),
         ),
+        // Version 3 (transport 2, split zstd, profile compact2).
+        (
+            "icosphere_compact2_split",
+            procedural::icosphere(2),
+            PackOptions::new(lmax / 4.0)
+                .with_profile(Profile::Compact2)
+                .with_zstd(19),
+        ),
+        (
+            "escape_compact2_split",
+            spike_grid(),
+            PackOptions::new(0.0142)
+                .with_profile(Profile::Compact2)
+                .with_zstd(19),
+        ),
+        (
+            "escape_offset_compact2_split",
+            low_spike_grid(),
+            PackOptions::new(0.0142)
+                .with_profile(Profile::Compact2)
+                .with_zstd(19),
+        ),
     ]
 }
 
@@ -151,8 +173,10 @@ fn vectors_are_byte_exact_and_decode_to_their_triangles() {
             .map(|b| b["triangles"].as_array().unwrap().len())
             .sum();
         assert_eq!(n, mesh.triangles.len());
-        let ir = IndexedReader::open(Cursor::new(&stored)).unwrap();
-        assert_eq!(ir.totals().triangles as usize, n);
+        if opts.transport == uts_format::Transport::Raw {
+            let ir = IndexedReader::open(Cursor::new(&stored)).unwrap();
+            assert_eq!(ir.totals().triangles as usize, n);
+        }
     }
 }
 

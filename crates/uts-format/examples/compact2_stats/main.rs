@@ -77,4 +77,304 @@ fn main() {
         println!("case {j}: {:?}", c.case_hist[j]);
     }
     println!("fails {:?}", uts_format::profile_compact2::take_fails());
+    fields(&uts_format::profile_compact2::take_field_log(), n, &bytes);
+}
+
+/// Order-0 entropy (bits) of a sequence of symbols.
+fn entropy<T: std::hash::Hash + Eq + Copy>(xs: impl Iterator<Item = T>) -> (f64, u64) {
+    let mut h: std::collections::HashMap<T, u64> = Default::default();
+    let mut n = 0u64;
+    for x in xs {
+        *h.entry(x).or_default() += 1;
+        n += 1;
+    }
+    let bits: f64 = h
+        .values()
+        .map(|&c| -(c as f64) * (c as f64 / n as f64).log2())
+        .sum();
+    (bits, n)
+}
+
+fn zstd_bits(b: &[u8]) -> f64 {
+    zstd::bulk::compress(b, 19).unwrap().len() as f64 * 8.0
+}
+
+fn fields(f: &uts_format::profile_compact2::FieldLog, n: f64, file: &[u8]) {
+    let ops: Vec<u8> = f.ops.iter().copied().filter(|&o| o != 6).collect();
+    let fixed_ops: f64 = ops
+        .iter()
+        .map(|&o| if o < 5 { o as f64 + 1.0 } else { 5.0 })
+        .sum();
+    let (h0, _) = entropy(ops.iter().copied());
+    let (hp, _) = entropy(ops.chunks(2).map(|c| (c[0], c.get(1).copied())));
+    let (h3, _) = entropy(
+        ops.chunks(3)
+            .map(|c| (c[0], c.get(1).copied(), c.get(2).copied())),
+    );
+    let (hj2, _) = entropy(ops.windows(2).map(|c| (c[0], c[1])));
+    let (hj1, _) = entropy(ops.iter().copied());
+    let (hj3, _) = entropy(ops.windows(3).map(|c| (c[0], c[1], c[2])));
+    println!(
+        "ops: fixed {:.3} order0 {:.3} pairs {:.3} triples {:.3} order1 {:.3} order2 {:.3} zstd(bytes) {:.3} bits/tri",
+        fixed_ops / n,
+        h0 / n,
+        hp / n,
+        h3 / n,
+        (hj2 - hj1) / n,
+        (hj3 - hj2) / n,
+        zstd_bits(&ops) / n
+    );
+    let (hs, _) = entropy(f.splits.iter().copied());
+    println!("splits {} order0 {:.3} bits/tri", f.splits.len(), hs / n);
+    // Residuals: pooled over the file, and per block.
+    let comp = |k: usize| f.resid.iter().map(move |r| r.0[k]);
+    let (e1, _) = entropy(comp(0));
+    let (e2, _) = entropy(comp(1));
+    let (eh, _) = entropy(comp(2));
+    let (ej, _) = entropy(f.resid.iter().map(|r| r.0));
+    let (et, _) = entropy(comp(0).chain(comp(1)));
+    println!(
+        "resid {} vertices: order0 t1 {:.3} t2 {:.3} (pooled t {:.3}) h {:.3} joint {:.3} bits/vertex; sum {:.3} bits/tri",
+        f.resid.len(),
+        e1 / f.resid.len() as f64,
+        e2 / f.resid.len() as f64,
+        et / 2.0 / f.resid.len() as f64,
+        eh / f.resid.len() as f64,
+        ej / f.resid.len() as f64,
+        (e1 + e2 + eh) / n
+    );
+    for case in 0..5u8 {
+        let rs: Vec<[i64; 3]> = f
+            .resid
+            .iter()
+            .filter(|r| r.1 == case)
+            .map(|r| r.0)
+            .collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let (a, _) = entropy(rs.iter().map(|d| d[0]));
+        let (b, _) = entropy(rs.iter().map(|d| d[1]));
+        let (c, _) = entropy(rs.iter().map(|d| d[2]));
+        let mut mags: Vec<i64> = rs.iter().map(|d| d[0].abs().max(d[1].abs())).collect();
+        mags.sort_unstable();
+        let mut hm: Vec<i64> = rs.iter().map(|d| d[2].abs()).collect();
+        hm.sort_unstable();
+        println!(
+            "  case {case}: {} vertices, order0 {:.2} + {:.2} + {:.2} bits; tangent |max| median {} p90 {} p99 {}; height |.| median {} p90 {} p99 {}; {:.3} bits/tri",
+            rs.len(),
+            a / rs.len() as f64,
+            b / rs.len() as f64,
+            c / rs.len() as f64,
+            mags[mags.len() / 2],
+            mags[mags.len() * 9 / 10],
+            mags[mags.len() * 99 / 100],
+            hm[hm.len() / 2],
+            hm[hm.len() * 9 / 10],
+            hm[hm.len() * 99 / 100],
+            (a + b + c) / n
+        );
+    }
+    // Per-block residual entropy (what per-block tables could reach).
+    let mut per_block = 0.0;
+    let mut start = 0;
+    for (i, b) in f.blocks.iter().enumerate() {
+        let end_op = f.blocks.get(i + 1).map_or(usize::MAX, |x| x.3);
+        let stop = f.resid[start..]
+            .iter()
+            .position(|r| r.2 >= end_op)
+            .map_or(f.resid.len(), |p| start + p);
+        let rs = &f.resid[start..stop];
+        for k in 0..3 {
+            per_block += entropy(rs.iter().map(|r| r.0[k])).0;
+        }
+        let _ = b;
+        start = stop;
+    }
+    println!("resid per-block order0 sum {:.3} bits/tri", per_block / n);
+    // Byte streams and zstd 19.
+    let zz = |x: i64| ((x << 1) ^ (x >> 63)) as u64;
+    let mut t_bytes = Vec::new();
+    let mut h_bytes = Vec::new();
+    for r in &f.resid {
+        for k in 0..2 {
+            let z = zz(r.0[k]);
+            if z < 255 {
+                t_bytes.push(z as u8);
+            } else {
+                t_bytes.push(255);
+                t_bytes.extend_from_slice(&(z as u16).to_le_bytes());
+            }
+        }
+        let z = zz(r.0[2]);
+        if z < 255 {
+            h_bytes.push(z as u8);
+        } else {
+            h_bytes.push(255);
+            h_bytes.extend_from_slice(&(z as u16).to_le_bytes());
+        }
+    }
+    let mut s_bytes = Vec::new();
+    for s in &f.splits {
+        s_bytes.push(s.0);
+        s_bytes.extend_from_slice(&(s.1 as u16).to_le_bytes());
+    }
+    let mut b_bytes = Vec::new();
+    for b in &f.base {
+        for c in b {
+            b_bytes.extend_from_slice(&(*c as u16).to_le_bytes());
+        }
+    }
+    let (zt, zh, zs, zb, zo) = (
+        zstd_bits(&t_bytes),
+        zstd_bits(&h_bytes),
+        zstd_bits(&s_bytes),
+        zstd_bits(&b_bytes),
+        zstd_bits(&ops),
+    );
+    {
+        let nv = f.resid.len() as f64;
+        let tm = |r: &([i64; 3], u8, usize)| r.0[0].abs().max(r.0[1].abs());
+        let bucket = |m: i64| match m {
+            0..=1 => 0u8,
+            2..=4 => 1,
+            5..=8 => 2,
+            _ => 3,
+        };
+        let (jt, _) = entropy(f.resid.iter().map(|r| (r.0[0], r.0[1])));
+        let (jtc, _) = entropy(
+            f.resid
+                .windows(2)
+                .map(|w| (bucket(tm(&w[0])), w[1].0[0], w[1].0[1])),
+        );
+        let (c1, _) = entropy(f.resid.windows(2).map(|w| bucket(tm(&w[0]))));
+        let (jhc, _) = entropy(f.resid.iter().map(|r| (bucket(tm(r)), r.0[2])));
+        let (c2, _) = entropy(f.resid.iter().map(|r| bucket(tm(r))));
+        let (eh, _) = entropy(f.resid.iter().map(|r| r.0[2]));
+        println!(
+            "ctx: H(t1,t2) {:.3} H(t1,t2 | prev bucket) {:.3}  H(h) {:.3} H(h | own t bucket) {:.3} bits/vertex",
+            jt / nv, (jtc - c1) / nv, eh / nv, (jhc - c2) / nv
+        );
+    }
+    {
+        // Fixed-width cost per block: one width class vs one per class
+        // (cases 0, 1: interior; 2, 3: border walk).
+        let bl = |x: u64| 64 - x.leading_zeros() as u64;
+        let cost = |ds: &[[i64; 3]], wb: u32| -> u64 {
+            if ds.is_empty() {
+                return 0;
+            }
+            let widest = ds
+                .iter()
+                .flat_map(|d| d.iter().map(|c| c.unsigned_abs()))
+                .max()
+                .unwrap();
+            let need = bl(widest) + 1;
+            let esc = 3 * if need < wb as u64 { need } else { wb as u64 };
+            let mut best = u64::MAX;
+            for wt in 2..=16u64 {
+                for wh in 2..=16u64 {
+                    let lt = (1i64 << (wt - 1)) - 1;
+                    let lh = (1i64 << (wh - 1)) - 1;
+                    let e = ds
+                        .iter()
+                        .filter(|d| d[0].abs() > lt || d[1].abs() > lt || d[2].abs() > lh)
+                        .count() as u64;
+                    best = best.min((2 * wt + wh) * ds.len() as u64 + e * esc);
+                }
+            }
+            best
+        };
+        let (mut one, mut two) = (0u64, 0u64);
+        let mut start = 0;
+        for i in 0..f.blocks.len() {
+            let end_op = f.blocks.get(i + 1).map_or(f.ops.len(), |x| x.3);
+            let stop = f.resid[start..]
+                .iter()
+                .position(|r| r.2 >= end_op)
+                .map_or(f.resid.len(), |p| start + p);
+            let rs = &f.resid[start..stop];
+            let wb = f.blocks[i].2;
+            let all: Vec<[i64; 3]> = rs.iter().map(|r| r.0).collect();
+            let a: Vec<[i64; 3]> = rs.iter().filter(|r| r.1 < 2).map(|r| r.0).collect();
+            let b: Vec<[i64; 3]> = rs.iter().filter(|r| r.1 >= 2).map(|r| r.0).collect();
+            one += cost(&all, wb);
+            two += cost(&a, wb) + cost(&b, wb) + 15;
+            start = stop;
+        }
+        println!(
+            "fixed residual+escape bits/tri: one class {:.3}, two classes {:.3}",
+            one as f64 / n,
+            two as f64 / n
+        );
+    }
+    // Per block, streams interleaved block by block; with and without a
+    // joint tangent byte (both |d| <= 7: one byte, else 255 and two).
+    for joint in [false, true] {
+        let mut all = Vec::new();
+        let mut whole: [Vec<u8>; 4] = Default::default();
+        let mut start = 0;
+        for i in 0..f.blocks.len() {
+            let first_op = f.blocks[i].3;
+            let end_op = f.blocks.get(i + 1).map_or(f.ops.len(), |x| x.3);
+            let stop = f.resid[start..]
+                .iter()
+                .position(|r| r.2 >= end_op)
+                .map_or(f.resid.len(), |p| start + p);
+            let mut st: [Vec<u8>; 4] = Default::default();
+            st[0].extend(f.ops[first_op..end_op].iter().copied());
+            for r in &f.resid[start..stop] {
+                let (a, b) = (zz(r.0[0]), zz(r.0[1]));
+                if joint && a < 15 && b < 15 {
+                    st[1].push((a + 15 * b) as u8);
+                } else if joint {
+                    st[1].push(255);
+                    for z in [a, b] {
+                        if z < 255 {
+                            st[2].push(z as u8)
+                        } else {
+                            st[2].push(255);
+                            st[2].extend_from_slice(&(z as u16).to_le_bytes());
+                        }
+                    }
+                } else {
+                    for z in [a, b] {
+                        if z < 255 {
+                            st[1].push(z as u8)
+                        } else {
+                            st[1].push(255);
+                            st[1].extend_from_slice(&(z as u16).to_le_bytes());
+                        }
+                    }
+                }
+                let z = zz(r.0[2]);
+                if z < 255 {
+                    st[3].push(z as u8)
+                } else {
+                    st[3].push(255);
+                    st[3].extend_from_slice(&(z as u16).to_le_bytes());
+                }
+            }
+            start = stop;
+            for k in 0..4 {
+                all.extend_from_slice(&st[k]);
+                whole[k].extend_from_slice(&st[k]);
+            }
+        }
+        let w: Vec<f64> = whole.iter().map(|x| zstd_bits(x) / n).collect();
+        println!(
+            "joint {joint}: per-block interleaved zstd19 {:.3} bits/tri; whole-file streams ops {:.3} t {:.3} t-escaped {:.3} h {:.3} sum {:.3}",
+            zstd_bits(&all) / n, w[0], w[1], w[2], w[3], w.iter().sum::<f64>()
+        );
+    }
+    println!(
+        "zstd19 byte streams: ops {:.3} tangent {:.3} height {:.3} splits {:.3} base {:.3} total {:.3} bits/tri; zstd19 of the file {:.3}",
+        zo / n,
+        zt / n,
+        zh / n,
+        zs / n,
+        zb / n,
+        (zo + zt + zh + zs + zb) / n,
+        zstd_bits(file) / n
+    );
 }

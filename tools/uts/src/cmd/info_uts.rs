@@ -228,10 +228,10 @@ pub fn run(path: &Path, json: bool) -> CmdResult {
         let h = &i.header;
         outln!(
             o,
-            "{}: packed UTS, {} profile, {:?} transport",
+            "{}: packed UTS, {} profile, {} transport",
             i.file,
             h.profile.name(),
-            h.transport
+            h.transport.name()
         );
         outln!(
             o,

@@ -213,10 +213,7 @@ pub fn run(args: Args) -> CmdResult {
         input: args.input.display().to_string(),
         output: args.output.display().to_string(),
         profile: header.profile.name(),
-        transport: match header.transport {
-            uts_format::Transport::Raw => "raw",
-            uts_format::Transport::Zstd => "zstd",
-        },
+        transport: header.transport.name(),
         triangles: summary.totals.triangles,
         blocks: summary.totals.blocks,
         strips: summary.strips,
