@@ -23,6 +23,7 @@ use std::time::Instant;
 
 use uts_format::pack::{
     measure_decoded_error, pack_mesh, PackOptions, DEFAULT_COMPACT2_BLOCK_TRIANGLES,
+    DEFAULT_COMPACT2_ZSTD_BLOCK_TRIANGLES,
 };
 use uts_format::{BlockReader, DecodedBlock, Profile};
 
@@ -81,8 +82,25 @@ fn main() {
             PackOptions::new(lmax)
                 .with_profile(Profile::Compact2)
                 .with_m(m)
+                .with_block_triangles(DEFAULT_COMPACT2_ZSTD_BLOCK_TRIANGLES)
+                .with_zstd(19),
+        ),
+        (
+            "compact2+zstd19 (16384-triangle blocks)",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_m(m)
                 .with_block_triangles(DEFAULT_COMPACT2_BLOCK_TRIANGLES)
                 .with_zstd(19),
+        ),
+        (
+            "compact2+zstd19 (transport 1)",
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_m(m)
+                .with_block_triangles(DEFAULT_COMPACT2_BLOCK_TRIANGLES)
+                .with_zstd(19)
+                .with_zstd_split(false),
         ),
     ];
     for (name, opts) in cases {

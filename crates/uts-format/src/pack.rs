@@ -31,6 +31,23 @@ pub const DEFAULT_BLOCK_TRIANGLES: u32 = 1024;
 /// Default triangles per block of the compact2 profile (bigger blocks:
 /// shorter borders, fewer vertices sent twice; measured in docs/format.md).
 pub const DEFAULT_COMPACT2_BLOCK_TRIANGLES: u32 = 16384;
+/// Default triangles per block of a compact2 file with zstd transport:
+/// the largest block. Such files are decoded sequentially (no random
+/// access, no parallel or culled decoding), so blocks only bound the
+/// decoder's memory, and bigger blocks have shorter borders (fewer
+/// vertices sent twice, fewer border vertices predicted along the border;
+/// measured in docs/format.md).
+pub const DEFAULT_COMPACT2_ZSTD_BLOCK_TRIANGLES: u32 = 65535;
+
+/// The default block size of a profile, with or without zstd transport.
+pub fn default_block_triangles(profile: Profile, zstd: bool) -> u32 {
+    match (profile, zstd) {
+        (Profile::Compact2, true) => DEFAULT_COMPACT2_ZSTD_BLOCK_TRIANGLES,
+        (Profile::Compact2, false) => DEFAULT_COMPACT2_BLOCK_TRIANGLES,
+        _ => DEFAULT_BLOCK_TRIANGLES,
+    }
+}
+
 /// Default zstd level of `--zstd` when none is given.
 pub const DEFAULT_ZSTD_LEVEL: i32 = 19;
 

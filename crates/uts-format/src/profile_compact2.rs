@@ -470,6 +470,9 @@ pub struct FieldLog {
     pub resid: Vec<([i64; 3], u8, usize)>,
     /// Base vertices relative to the block box minimum.
     pub base: Vec<[i32; 3]>,
+    /// C ops: the residual under each predictor (parallelogram,
+    /// equilateral, mean).
+    pub alt: Vec<[[i64; 3]; 3]>,
 }
 
 thread_local! {
@@ -802,6 +805,17 @@ fn encode_inner(
     let (_, pred, (wt, wh, we), ds) = best?;
     if analysis_enabled() {
         log_fields(&recs, &ds, &dummy, pred, (wt, wh, we), widths.base, lo);
+        let alt: Vec<[[i64; 3]; 3]> = recs
+            .iter()
+            .filter_map(|r| match r {
+                Rec::Vertex { p, gate } => Some(
+                    [PRED_PARALLELOGRAM, PRED_EQUILATERAL, PRED_MEAN]
+                        .map(|k| frame(&pts, &dummy, *gate, lo, k).residual(*p)),
+                ),
+                _ => None,
+            })
+            .collect();
+        FIELDS.with(|f| f.borrow_mut().alt.extend(alt));
     }
     let kind = pred | (we as u8) << 2;
     widths.resid = wt;

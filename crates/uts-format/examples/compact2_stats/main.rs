@@ -308,6 +308,48 @@ fn fields(f: &uts_format::profile_compact2::FieldLog, n: f64, file: &[u8]) {
             two as f64 / n
         );
     }
+    {
+        // Predictor choices: per block (as encoded), per vertex oracle,
+        // backward-adaptive (the predictor that was better for the
+        // previous vertex of the block), entropy of (t1, t2) + h.
+        let mut hist_blocks = [0u32; 4];
+        for b in &f.blocks {
+            hist_blocks[b.0 as usize] += 1;
+        }
+        println!("block predictors (par, eq, mean): {:?}", &hist_blocks[1..]);
+        let cost = |d: &[i64; 3]| d[0].abs().max(d[1].abs()) * 2 + d[2].abs();
+        let ent = |v: &Vec<[i64; 3]>| {
+            let (a, _) = entropy(v.iter().map(|d| (d[0], d[1])));
+            let (b, _) = entropy(v.iter().map(|d| d[2]));
+            (a + b) / n
+        };
+        let fixed: Vec<[i64; 3]> = f.resid.iter().map(|r| r.0).collect();
+        for k in 0..3 {
+            let v: Vec<[i64; 3]> = f.alt.iter().map(|a| a[k]).collect();
+            println!("  all-{k}: {:.3} bits/tri", ent(&v));
+        }
+        let oracle: Vec<[i64; 3]> = f
+            .alt
+            .iter()
+            .map(|a| *a.iter().min_by_key(|d| cost(d)).unwrap())
+            .collect();
+        let mut back = Vec::new();
+        let mut last = 1usize;
+        for a in &f.alt {
+            back.push(a[last]);
+            last = (0..3).min_by_key(|&k| cost(&a[k])).unwrap();
+        }
+        let mut back2 = Vec::new();
+        let mut last = 1usize;
+        for a in &f.alt {
+            back2.push(a[last]);
+            last = if cost(&a[0]) < cost(&a[1]) { 0 } else { 1 };
+        }
+        println!(
+            "predictor choice, entropy (t1,t2)+h: per block {:.3}, oracle per vertex {:.3}, backward (3) {:.3}, backward (par/eq) {:.3} bits/tri",
+            ent(&fixed), ent(&oracle), ent(&back), ent(&back2)
+        );
+    }
     // Per block, streams interleaved block by block; with and without a
     // joint tangent byte (both |d| <= 7: one byte, else 255 and two).
     for joint in [false, true] {

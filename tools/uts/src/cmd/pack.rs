@@ -9,10 +9,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use serde::Serialize;
-use uts_format::pack::{
-    measure_decoded_error, pack_mesh, PackOptions, DEFAULT_BLOCK_TRIANGLES,
-    DEFAULT_COMPACT2_BLOCK_TRIANGLES,
-};
+use uts_format::pack::{default_block_triangles, measure_decoded_error, pack_mesh, PackOptions};
 use uts_format::{BlockReader, Profile, ViewRecord};
 use uts_view::ObjectSize;
 
@@ -59,11 +56,15 @@ pub struct Args {
     /// Record layout.
     #[arg(long, value_enum, default_value = "compact")]
     pub profile: ProfileArg,
-    /// zstd transport over the block stream at this level (1..=22).
+    /// zstd transport over the block stream at this level (1..=22); for
+    /// compact2 the split transport 2 (format version 3: the traversal
+    /// fields in byte-aligned streams, one zstd frame each).
     #[arg(long, value_name = "LEVEL")]
     pub zstd: Option<i32>,
     /// Most triangles per block (1..=65535); default 1024, 16384 for
-    /// compact2 (whose cost grows with the blocks' borders).
+    /// compact2 (whose cost grows with the blocks' borders), 65535 for
+    /// compact2 with --zstd (sequential decoding only, so blocks only
+    /// bound memory).
     #[arg(long, value_name = "N")]
     pub block_triangles: Option<u32>,
     /// Print the report as one JSON object.
@@ -175,17 +176,18 @@ pub fn run(args: Args) -> CmdResult {
             (lmax, "view profile (1)", Some(rec))
         }
     };
+    let p = match args.profile {
+        ProfileArg::Paper => Profile::Paper,
+        ProfileArg::Compact => Profile::Compact,
+        ProfileArg::Compact2 => Profile::Compact2,
+    };
     let mut opts = PackOptions::new(lmax_m)
-        .with_profile(match args.profile {
-            ProfileArg::Paper => Profile::Paper,
-            ProfileArg::Compact => Profile::Compact,
-            ProfileArg::Compact2 => Profile::Compact2,
-        })
+        .with_profile(p)
         .with_m(profile.m)
-        .with_block_triangles(args.block_triangles.unwrap_or(match args.profile {
-            ProfileArg::Compact2 => DEFAULT_COMPACT2_BLOCK_TRIANGLES,
-            _ => DEFAULT_BLOCK_TRIANGLES,
-        }));
+        .with_block_triangles(
+            args.block_triangles
+                .unwrap_or(default_block_triangles(p, args.zstd.is_some())),
+        );
     if let Some(level) = args.zstd {
         if !(1..=22).contains(&level) {
             return Err(CmdError::Input(format!(
