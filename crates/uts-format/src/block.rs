@@ -200,9 +200,13 @@ pub(crate) fn max_payload_bits(h: &Header, kind: u8, triangles: u32, w: &BlockWi
     let per = match (h.profile, is_traversal(kind)) {
         (Profile::Paper, _) => w.strip as u64 + 9 * n + 1 + 3 * h.paper_offset_bits as u64 + 3 * n,
         (_, true) => {
-            let esc = w.base.max(kind as u32 >> 2) as u64;
-            4 * (6 + w.strip as u64 + 2 * w.resid as u64 + w.index as u64 + 3 * esc)
+            // Version-3 code: a class flag per vertex and the payload's
+            // first byte (short widths are at most the long ones).
+            let v3 = (kind & profile_compact2::KIND_V3 != 0) as u64;
+            let esc = w.base.max((kind as u32 >> 2) & 31) as u64;
+            4 * (6 + w.strip as u64 + 2 * w.resid as u64 + w.index as u64 + 3 * esc + v3)
                 + 9 * w.base as u64
+                + 8 * v3
         }
         _ => w.strip as u64 + 1 + 3 * (4 + w.index as u64 + 3 * w.base as u64 + 3 * w.resid as u64),
     };
@@ -232,7 +236,8 @@ impl RecordHeader {
             Profile::Compact2 => {
                 kind == KIND_STRIPS
                     || (is_traversal(kind)
-                        && (kind >> 2) as u32 <= profile_compact2::MAX_RESIDUAL_BITS)
+                        && ((kind >> 2) & 31) as u32 <= profile_compact2::MAX_RESIDUAL_BITS
+                        && (kind & profile_compact2::KIND_V3 == 0 || h.version >= 3))
             }
             _ => kind == KIND_STRIPS,
         };
@@ -241,7 +246,7 @@ impl RecordHeader {
                 "kind",
                 1,
                 kind.to_string(),
-                "0 (strips); in profile compact2 also predictor 1..=3 + 4 w_escape (w_escape 0..=16)"
+                "0 (strips); in profile compact2 also predictor 1..=3 + 4 w_escape (w_escape 0..=16), + 128 for the version-3 code (version 3 only)"
                     .into(),
             ));
         }

@@ -321,6 +321,7 @@ mod tests {
 
     fn header(profile: Profile, n_vertex: u32, offset_bits: u32) -> Header {
         Header {
+            version: crate::header::version_of(profile, Transport::Raw),
             profile,
             transport: Transport::Raw,
             lattice: Lattice {

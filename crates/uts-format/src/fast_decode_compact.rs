@@ -376,6 +376,7 @@ mod tests {
 
     fn header(n_vertex: u32) -> Header {
         Header {
+            version: 1,
             profile: Profile::Compact,
             transport: Transport::Raw,
             lattice: Lattice {

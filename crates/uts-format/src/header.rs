@@ -18,8 +18,10 @@ pub const MAGIC: [u8; 4] = *b"UTSF";
 /// Format constant: the newest version this crate writes and reads.
 /// Version 2 adds profile 2 (`compact2`); a file carries the lowest
 /// version that has its profile, so paper and compact files are version 1
-/// and unchanged. Version 3 adds transport 2 (split zstd) for profile 2:
-/// a compact2 file carries version 3 exactly when its transport is 2.
+/// and unchanged. Version 3 (profile 2) adds the version-3 traversal code
+/// (block kind bit 7: context op codes, two residual width classes) and
+/// transport 2 (split zstd); this crate writes compact2 files as version
+/// 3 and reads versions 2 and 3.
 pub const VERSION: u16 = 3;
 /// Format constant: size of the file header in bytes.
 pub const HEADER_BYTES: usize = 128;
@@ -109,12 +111,12 @@ impl Transport {
     }
 }
 
-/// The format version of a file with this profile and transport (the
-/// lowest that has both).
-pub fn version_of(profile: Profile, transport: Transport) -> u16 {
-    match (profile, transport) {
-        (Profile::Compact2, Transport::ZstdSplit) => 3,
-        (p, _) => p.version(),
+/// The format version this crate writes for a profile (1 for paper and
+/// compact, 3 for compact2).
+pub fn version_of(profile: Profile, _transport: Transport) -> u16 {
+    match profile {
+        Profile::Compact2 => VERSION,
+        p => p.version(),
     }
 }
 
@@ -137,6 +139,11 @@ pub struct ViewRecord {
 /// The decoded file header.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Header {
+    /// Format version (header bytes 4..6): 1 for paper and compact; 2 or 3
+    /// for compact2 (3: block kinds may use the version-3 traversal code,
+    /// and transport 2 is allowed). Not serialized.
+    #[serde(skip)]
+    pub version: u16,
     /// Record layout of the blocks.
     pub profile: Profile,
     /// Transport of the block stream.
@@ -184,7 +191,7 @@ impl Header {
     pub fn to_bytes(&self) -> [u8; HEADER_BYTES] {
         let mut b = [0u8; HEADER_BYTES];
         b[0..4].copy_from_slice(&MAGIC);
-        b[4..6].copy_from_slice(&version_of(self.profile, self.transport).to_le_bytes());
+        b[4..6].copy_from_slice(&self.version.to_le_bytes());
         b[6] = self.profile.code();
         b[7] = self.transport.code();
         b[8] = self.n_vertex as u8;
@@ -261,12 +268,17 @@ impl Header {
                 ))
             }
         };
-        if version != version_of(profile, transport) {
+        let version_ok = match (profile, transport) {
+            (Profile::Compact2, Transport::ZstdSplit) => version == 3,
+            (Profile::Compact2, _) => version == 2 || version == 3,
+            (p, _) => version == p.version(),
+        };
+        if !version_ok {
             return Err(bad(
                 "version",
                 4,
                 version,
-                "1 for profiles 0 and 1, 2 for profile 2 with transport 0 or 1, 3 for transport 2",
+                "1 for profiles 0 and 1; 2 or 3 for profile 2 (3 with transport 2)",
             ));
         }
         let n_vertex = b[8] as u32;
@@ -356,6 +368,7 @@ impl Header {
             None
         };
         Ok(Header {
+            version,
             profile,
             transport,
             lattice: Lattice { origin_m, dl_m },
@@ -381,6 +394,7 @@ mod tests {
 
     pub(crate) fn sample() -> Header {
         Header {
+            version: 1,
             profile: Profile::Paper,
             transport: Transport::Raw,
             lattice: Lattice {

@@ -209,6 +209,7 @@ pub fn pack_mesh<W: Write>(
         ));
     }
     let header = Header {
+        version: crate::header::version_of(opts.profile, transport),
         profile: opts.profile,
         transport,
         lattice,

@@ -63,16 +63,45 @@ enum Op {
     D = 5,
 }
 
-impl Op {
-    fn put(self, w: &mut BitWriter) {
-        let k = self as u32;
-        if k < 5 {
-            w.put((1u32 << k) - 1, k + 1);
-        } else {
-            w.put(31, 5);
-        }
+/// Format constant: block kind bit 7, the version-3 traversal code (op
+/// codes by rank in the previous op's context, a width-class flag per
+/// vertex, the short widths in the payload's first byte).
+pub const KIND_V3: u8 = 0x80;
+
+/// Format constant (version-3 code): the op of each rank (code `k` = rank
+/// `k`), per previous op of the component (C L E S R D; C before the
+/// first op): ranked by measured frequency on the subdivided bunny and
+/// spot (docs/format.md).
+pub const OP_BY_RANK: [[u8; 6]; 6] = [
+    [1, 0, 3, 5, 2, 4], // after C: L C S D E R
+    [0, 1, 3, 4, 2, 5], // after L: C L S R E D
+    [0, 1, 3, 4, 2, 5], // after E: C L S R E D
+    [2, 1, 4, 0, 3, 5], // after S: E L R C S D
+    [1, 0, 2, 4, 3, 5], // after R: L C E R S D
+    [1, 0, 2, 3, 4, 5], // after D: L C E S R D
+];
+
+/// The rank of `op` after `prev` (the inverse of [`OP_BY_RANK`]).
+#[inline]
+pub(crate) fn rank_of(prev: u8, op: u8) -> u32 {
+    OP_BY_RANK[prev as usize]
+        .iter()
+        .position(|&o| o == op)
+        .expect("every op has a rank") as u32
+}
+
+/// Writes code `k` (0..=5): `k` one bits, then a zero bit unless `k = 5`.
+#[inline]
+pub(crate) fn put_code(w: &mut BitWriter, k: u32) {
+    if k < 5 {
+        w.put((1u32 << k) - 1, k + 1);
+    } else {
+        w.put(31, 5);
     }
 }
+
+/// Format constant (version-3 code): widest short residual class.
+pub const MAX_SHORT_BITS: u32 = 15;
 
 /// The decoder's coordinates of a dummy vertex (never a valid coordinate).
 const DUMMY_POINT: LatticePoint = [i32::MIN; 3];
@@ -787,7 +816,7 @@ fn encode_inner(
         fail!(10);
     }
     // The predictor, tangent and height widths with the fewest bits.
-    type Choice = (u64, u8, (u32, u32, u32), Vec<[i64; 3]>);
+    type Choice = (u64, u8, (u32, u32, u32, u32, u32), Vec<[i64; 3]>);
     let mut best: Option<Choice> = None;
     for kind in [PRED_PARALLELOGRAM, PRED_EQUILATERAL, PRED_MEAN] {
         let ds: Vec<[i64; 3]> = recs
@@ -797,12 +826,12 @@ fn encode_inner(
                 _ => None,
             })
             .collect();
-        let (cost, w3) = best_widths(&ds, widths.base);
+        let (cost, w5) = best_widths_v3(&ds, widths.base);
         if best.as_ref().is_none_or(|b| cost < b.0) {
-            best = Some((cost, kind, w3, ds));
+            best = Some((cost, kind, w5, ds));
         }
     }
-    let (_, pred, (wt, wh, we), ds) = best?;
+    let (_, pred, (st, sh, wt, wh, we), ds) = best?;
     if analysis_enabled() {
         log_fields(&recs, &ds, &dummy, pred, (wt, wh, we), widths.base, lo);
         let alt: Vec<[[i64; 3]; 3]> = recs
@@ -817,13 +846,18 @@ fn encode_inner(
             .collect();
         FIELDS.with(|f| f.borrow_mut().alt.extend(alt));
     }
-    let kind = pred | (we as u8) << 2;
+    let kind = pred | (we as u8) << 2 | KIND_V3;
     widths.resid = wt;
     widths.index = wh;
     let mut ds = ds.into_iter();
     let lim_t = (1i64 << (wt - 1)) - 1;
     let lim_h = (1i64 << (wh - 1)) - 1;
+    let (sl_t, sl_h) = ((1i64 << (st - 1)) - 1, (1i64 << (sh - 1)) - 1);
     let mut w = BitWriter::new();
+    w.put(st, 4);
+    w.put(sh, 4);
+    counts.bits[3] += 8;
+    let mut prev = Op::C as u8;
     for r in &recs {
         let before = w.bit_len();
         let cat = match r {
@@ -841,8 +875,12 @@ fn encode_inner(
                     }
                 }
                 stats.new_vertices += 3;
+                prev = Op::C as u8;
             }
-            Rec::Op(op) => op.put(&mut w),
+            Rec::Op(op) => {
+                put_code(&mut w, rank_of(prev, *op as u8));
+                prev = *op as u8;
+            }
             Rec::Split { backward, steps_m2 } => {
                 w.put(*backward as u32, 1);
                 w.put(*steps_m2, widths.strip);
@@ -850,7 +888,13 @@ fn encode_inner(
             Rec::Vertex { p, .. } => {
                 stats.new_vertices += 1;
                 let d = ds.next()?;
-                if d[0].abs() <= lim_t && d[1].abs() <= lim_t && d[2].abs() <= lim_h {
+                let short = d[0].abs() <= sl_t && d[1].abs() <= sl_t && d[2].abs() <= sl_h;
+                w.put(!short as u32, 1);
+                if short {
+                    w.put_signed(d[0] as i32, st);
+                    w.put_signed(d[1] as i32, st);
+                    w.put_signed(d[2] as i32, sh);
+                } else if d[0].abs() <= lim_t && d[1].abs() <= lim_t && d[2].abs() <= lim_h {
                     w.put_signed(d[0] as i32, wt);
                     w.put_signed(d[1] as i32, wt);
                     w.put_signed(d[2] as i32, wh);
@@ -953,21 +997,30 @@ fn split_fans(
     split
 }
 
-/// The tangent, height and escape widths with the fewest bits, escapes
-/// included; returns `(bits, (w_tangent, w_height, w_escape))`. An escape
-/// carries the residual in `w_escape` bits per component when every
-/// residual fits and that is narrower than `w_base`, else (`w_escape = 0`)
-/// the vertex in absolute `w_base`-bit coordinates.
-fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, (u32, u32, u32)) {
-    // hist[t][h]: vertices whose tangent / height residuals need t / h bits
-    // (a magnitude m fits width w when bit_length(m) < w).
-    let mut hist = vec![[0u64; 33]; 33];
+/// The version-3 widths with the fewest bits: short `(s_tangent,
+/// s_height)` (flag 0) and long `(w_tangent, w_height)` (flag 1, escapes
+/// beyond), with `s_tangent <= w_tangent`, `s_height <= w_height`; returns
+/// `(bits, (s_tangent, s_height, w_tangent, w_height, w_escape))`, the
+/// bits counting the payload's first byte and the flags.
+fn best_widths_v3(ds: &[[i64; 3]], w_base: u32) -> (u64, (u32, u32, u32, u32, u32)) {
+    // c[a][b]: vertices whose tangent / height magnitudes fit widths a / b
+    // (bit_length(m) < width).
+    const N: usize = 34;
+    let mut c = vec![[0u64; N]; N];
     let mut widest = 0u64;
     for d in ds {
-        let t = bit_length(d[0].unsigned_abs().max(d[1].unsigned_abs())).min(32);
-        let h = bit_length(d[2].unsigned_abs()).min(32);
-        hist[t as usize][h as usize] += 1;
+        let t = bit_length(d[0].unsigned_abs().max(d[1].unsigned_abs())).min(32) as usize;
+        let h = bit_length(d[2].unsigned_abs()).min(32) as usize;
+        c[t + 1][h + 1] += 1;
         widest = widest.max(d.iter().map(|c| c.unsigned_abs()).max().unwrap_or(0));
+    }
+    for a in 0..N {
+        for b in 0..N {
+            let left = if a > 0 { c[a - 1][b] } else { 0 };
+            let up = if b > 0 { c[a][b - 1] } else { 0 };
+            let diag = if a > 0 && b > 0 { c[a - 1][b - 1] } else { 0 };
+            c[a][b] += left + up - diag;
+        }
     }
     let need = bit_length(widest) + 1;
     let we = if need < w_base && need <= MAX_RESIDUAL_BITS {
@@ -976,20 +1029,23 @@ fn best_widths(ds: &[[i64; 3]], w_base: u32) -> (u64, (u32, u32, u32)) {
         0
     };
     let esc_bits = 3 * if we > 0 { we } else { w_base } as u64;
-    let mut best = (u64::MAX, (2u32, 2u32, we));
+    let n = ds.len() as u64;
+    let mut best = (u64::MAX, (1, 1, 2, 2, we));
     for wt in 2..=MAX_RESIDUAL_BITS {
         for wh in 2..=MAX_RESIDUAL_BITS {
-            let mut esc = 0u64;
-            for (t, row) in hist.iter().enumerate() {
-                for (h, &c) in row.iter().enumerate() {
-                    if t as u32 >= wt || h as u32 >= wh {
-                        esc += c;
+            let long = c[wt as usize][wh as usize];
+            for st in 1..=wt.min(MAX_SHORT_BITS) {
+                for sh in 1..=wh.min(MAX_SHORT_BITS) {
+                    let short = c[st as usize][sh as usize];
+                    let cost = 8
+                        + n
+                        + short * (2 * st + sh) as u64
+                        + (n - short) * (2 * wt + wh) as u64
+                        + (n - long) * esc_bits;
+                    if cost < best.0 {
+                        best = (cost, (st, sh, wt, wh, we));
                     }
                 }
-            }
-            let cost = (2 * wt + wh) as u64 * ds.len() as u64 + esc * esc_bits;
-            if cost < best.0 {
-                best = (cost, (wt, wh, we));
             }
         }
     }
@@ -1043,7 +1099,7 @@ pub(crate) fn decode(
     let total = ctx.triangle_count as usize;
     let w = ctx.widths;
     let (wb, wt, wh, ws) = (w.base, w.resid, w.index, w.strip);
-    let (pred, we) = (kind & 3, (kind >> 2) as u32);
+    let (pred, we, v3) = (kind & 3, ((kind >> 2) & 31) as u32, kind & KIND_V3 != 0);
     let sentinel = -(1i32 << (wt - 1));
     let lo = ctx.bbox[0];
     sc.pts.clear();
@@ -1058,6 +1114,22 @@ pub(crate) fn decode(
             lo[2] as i64 + r.get(wb)? as i64,
         ];
         ctx.check_inside(v, bit, field)
+    };
+    // Version-3 code: the short widths (payload byte 0).
+    let (st, sh) = if v3 {
+        let bit = r.position();
+        let (st, sh) = (r.get(4)?, r.get(4)?);
+        if !(1..=wt).contains(&st) || !(1..=wh).contains(&sh) {
+            return Err(err(
+                bit,
+                "short_widths",
+                format!("{st} {sh}"),
+                "1..=w_tangent and 1..=w_height",
+            ));
+        }
+        (st, sh)
+    } else {
+        (0, 0)
     };
     while out.len() < total {
         stats.strips += 1;
@@ -1077,11 +1149,19 @@ pub(crate) fn decode(
         let loops = &mut sc.loops;
         let mut g = loops.start([base0, base0 + 1, base0 + 2]);
         let mut len = 3u32;
+        let mut prev = Op::C as u8;
         loop {
             let bit = r.position();
-            // The op: the number of 1 bits before the first 0, at most 5.
-            let k = r.peek32().trailing_ones().min(5);
-            r.get(if k == 5 { 5 } else { k + 1 })?;
+            // The op code: the number of 1 bits before the first 0, at most
+            // 5; in the version-3 code the rank of the op after `prev`.
+            let code = r.peek32().trailing_ones().min(5);
+            r.get(if code == 5 { 5 } else { code + 1 })?;
+            let k = if v3 {
+                OP_BY_RANK[prev as usize][code as usize] as u32
+            } else {
+                code
+            };
+            prev = k as u8;
             let gn = loops.next[g as usize];
             let a = loops.vert[g as usize];
             let b = loops.vert[gn as usize];
@@ -1091,11 +1171,14 @@ pub(crate) fn decode(
                 0 | 5 => {
                     let x = sc.pts.len() as u32;
                     if k == 0 {
+                        let short = v3 && r.get(1)? == 0;
                         let vbit = r.position();
-                        let dx = r.get_signed(wt)?;
-                        let dy = r.get_signed(wt)?;
-                        let dz = r.get_signed(wh)?;
-                        let p = if dx == sentinel {
+                        let (dx, dy, dz) = if short {
+                            (r.get_signed(st)?, r.get_signed(st)?, r.get_signed(sh)?)
+                        } else {
+                            (r.get_signed(wt)?, r.get_signed(wt)?, r.get_signed(wh)?)
+                        };
+                        let p = if dx == sentinel && !short {
                             if dy != 0 || dz != 0 {
                                 return Err(err(
                                     vbit,

@@ -34,7 +34,9 @@
 use crate::bits::{padded, BitReader, BitWriter};
 use crate::block::{BLOCK_HEADER_BYTES, TAG_BLOCK};
 use crate::error::FormatError;
-use crate::profile_compact2::{MAX_BASE_BITS, MAX_RESIDUAL_BITS, MAX_SPLIT_BITS};
+use crate::profile_compact2::{
+    put_code, rank_of, KIND_V3, MAX_BASE_BITS, MAX_RESIDUAL_BITS, MAX_SPLIT_BITS, OP_BY_RANK,
+};
 
 /// Format constant: streams of the split form.
 pub const STREAMS: usize = 16;
@@ -107,52 +109,94 @@ fn put_residual(s: &mut Streams, ctx: &mut usize, d: [i64; 3]) {
 }
 
 /// The traversal widths of a record header: `(w_split, w_base, w_tangent,
-/// w_height, w_escape)`, or `None` outside the ranges of format-spec §13.1.
-fn widths(h: &[u8]) -> Option<(u32, u32, u32, u32, u32)> {
+/// w_height, w_escape, version-3 code)`, or `None` outside the ranges of
+/// format-spec §13.1.
+fn widths(h: &[u8]) -> Option<(u32, u32, u32, u32, u32, bool)> {
     let (ws, wb, wt, wh) = (h[40] as u32, h[41] as u32, h[42] as u32, h[43] as u32);
-    let we = (h[1] >> 2) as u32;
+    let we = ((h[1] >> 2) & 31) as u32;
     let ok = ws <= MAX_SPLIT_BITS
         && wb <= MAX_BASE_BITS
         && (2..=MAX_RESIDUAL_BITS).contains(&wt)
         && (2..=MAX_RESIDUAL_BITS).contains(&wh)
-        && we <= MAX_RESIDUAL_BITS
-        && h[1] & 0x80 == 0;
-    ok.then_some((ws, wb, wt, wh, we))
+        && we <= MAX_RESIDUAL_BITS;
+    ok.then_some((ws, wb, wt, wh, we, h[1] & KIND_V3 != 0))
 }
 
-/// Splits one traversal payload into `s`; `None` (and `s` unchanged) when
-/// the payload is not one [`join`] rebuilds exactly (unparseable, non-zero
-/// padding, an escape whose residual would fit the block's widths).
-fn split_payload(h: &[u8], payload: &[u8], s: &mut Streams, ctx: &mut usize) -> Option<()> {
-    let (ws, wb, wt, wh, we) = widths(h)?;
+/// Whether `d` fits signed widths `(wt, wt, wh)` without the most negative
+/// code (the escape of the long class; never used by the short class).
+#[inline]
+fn fits(d: [i64; 3], wt: u32, wh: u32) -> bool {
+    let (lt, lh) = ((1i64 << (wt - 1)) - 1, (1i64 << (wh - 1)) - 1);
+    d[0].abs() <= lt && d[1].abs() <= lt && d[2].abs() <= lh
+}
+
+/// Splits one traversal payload into new streams (`records`: the
+/// version-3 code's short-width byte), with the pair context `*ctx`
+/// (advanced on success); `None` when the payload is not one [`join`]
+/// rebuilds exactly (unparseable, non-zero padding, a residual in a longer
+/// class than it needs).
+fn split_payload(h: &[u8], payload: &[u8], ctx: &mut usize) -> Option<Streams> {
+    let (ws, wb, wt, wh, we, v3) = widths(h)?;
     let mut t: Streams = Default::default();
     let mut c = *ctx;
     let buf = padded(payload.to_vec());
     let mut r = BitReader::new(&buf, payload.len());
     let sentinel = -(1i64 << (wt - 1));
-    let (lim_t, lim_h) = ((1i64 << (wt - 1)) - 1, (1i64 << (wh - 1)) - 1);
     let end_bits = payload.len() as u64 * 8;
+    let (st, sh) = if v3 {
+        let (st, sh) = (r.get(4).ok()?, r.get(4).ok()?);
+        if !(1..=wt).contains(&st) || !(1..=wh).contains(&sh) {
+            return None;
+        }
+        t[RECORDS].push((st | sh << 4) as u8);
+        (st, sh)
+    } else {
+        (0, 0)
+    };
     loop {
         for _ in 0..9 {
-            let c = r.get(wb).ok()?;
-            t[ABSOLUTE].extend_from_slice(&(c as u16).to_le_bytes());
+            let v = r.get(wb).ok()?;
+            t[ABSOLUTE].extend_from_slice(&(v as u16).to_le_bytes());
         }
         let mut depth = 0u32;
+        let mut prev = 0u8;
         loop {
-            let k = r.peek32().trailing_ones().min(5);
-            r.get(if k == 5 { 5 } else { k + 1 }).ok()?;
-            t[OPS].push(k as u8);
+            let code = r.peek32().trailing_ones().min(5);
+            r.get(if code == 5 { 5 } else { code + 1 }).ok()?;
+            let k = if v3 {
+                OP_BY_RANK[prev as usize][code as usize]
+            } else {
+                code as u8
+            };
+            prev = k;
+            t[OPS].push(k);
             match k {
                 0 => {
+                    if v3 && r.get(1).ok()? == 0 {
+                        let d = [
+                            r.get_signed(st).ok()? as i64,
+                            r.get_signed(st).ok()? as i64,
+                            r.get_signed(sh).ok()? as i64,
+                        ];
+                        if !fits(d, st, sh) {
+                            return None;
+                        }
+                        put_residual(&mut t, &mut c, d);
+                        continue;
+                    }
                     let d1 = r.get_signed(wt).ok()? as i64;
                     let d2 = r.get_signed(wt).ok()? as i64;
                     let dh = r.get_signed(wh).ok()? as i64;
+                    let d = [d1, d2, dh];
+                    if v3 && fits(d, st, sh) {
+                        return None;
+                    }
                     if d1 != sentinel {
                         // The join escapes what does not fit.
-                        if d2.abs() > lim_t || dh.abs() > lim_h {
+                        if !fits(d, wt, wh) {
                             return None;
                         }
-                        put_residual(&mut t, &mut c, [d1, d2, dh]);
+                        put_residual(&mut t, &mut c, d);
                         continue;
                     }
                     if d2 != 0 || dh != 0 {
@@ -161,13 +205,13 @@ fn split_payload(h: &[u8], payload: &[u8], s: &mut Streams, ctx: &mut usize) -> 
                     if we == 0 {
                         put_residual(&mut t, &mut c, [sentinel, 0, 0]);
                         for _ in 0..3 {
-                            let c = r.get(wb).ok()?;
-                            t[ABSOLUTE].extend_from_slice(&(c as u16).to_le_bytes());
+                            let v = r.get(wb).ok()?;
+                            t[ABSOLUTE].extend_from_slice(&(v as u16).to_le_bytes());
                         }
                     } else {
                         let e = [0; 3].map(|_| r.get_signed(we).map(|v| v as i64));
                         let e = [e[0].ok()?, e[1].ok()?, e[2].ok()?];
-                        if e[0].abs() <= lim_t && e[1].abs() <= lim_t && e[2].abs() <= lim_h {
+                        if fits(e, wt, wh) {
                             return None;
                         }
                         put_residual(&mut t, &mut c, e);
@@ -200,11 +244,8 @@ fn split_payload(h: &[u8], payload: &[u8], s: &mut Streams, ctx: &mut usize) -> 
     {
         return None;
     }
-    for (a, b) in s.iter_mut().zip(t) {
-        a.extend_from_slice(&b);
-    }
     *ctx = c;
-    Some(())
+    Some(t)
 }
 
 /// The streams of a raw block stream (everything after the file header)
@@ -228,8 +269,11 @@ pub fn split(raw: &[u8]) -> Vec<Vec<u8>> {
         let payload = &rest[BLOCK_HEADER_BYTES..BLOCK_HEADER_BYTES + n];
         s[RECORDS].extend_from_slice(h);
         if h[1] & 3 != 0 {
-            if split_payload(h, payload, &mut s, &mut ctx).is_some() {
+            if let Some(t) = split_payload(h, payload, &mut ctx) {
                 s[RECORDS].push(FLAG_SPLIT);
+                for (a, b) in s.iter_mut().zip(t) {
+                    a.extend_from_slice(&b);
+                }
             } else {
                 s[RECORDS].push(FLAG_RAW);
                 s[RECORDS].extend_from_slice(payload);
@@ -436,7 +480,7 @@ fn put_fitting(
 
 /// Rebuilds one traversal payload of `n` bytes from the field streams.
 fn join_payload(h: &[u8], n: usize, c: &mut Cursors, offset: u64) -> Result<Vec<u8>, FormatError> {
-    let Some((ws, wb, wt, wh, we)) = widths(h) else {
+    let Some((ws, wb, wt, wh, we, v3)) = widths(h) else {
         return Err(bad(
             offset,
             "widths",
@@ -446,8 +490,24 @@ fn join_payload(h: &[u8], n: usize, c: &mut Cursors, offset: u64) -> Result<Vec<
     };
     let end_bits = n as u64 * 8;
     let sentinel = -(1i64 << (wt - 1));
-    let (lim_t, lim_h) = ((1i64 << (wt - 1)) - 1, (1i64 << (wh - 1)) - 1);
     let mut w = BitWriter::new();
+    let (st, sh) = if v3 {
+        let b = c.byte(RECORDS, offset)? as u32;
+        let (st, sh) = (b & 15, b >> 4);
+        if !(1..=wt).contains(&st) || !(1..=wh).contains(&sh) {
+            return Err(bad(
+                offset,
+                "short_widths",
+                b,
+                "1..=w_tangent, 1..=w_height",
+            ));
+        }
+        w.put(st, 4);
+        w.put(sh, 4);
+        (st, sh)
+    } else {
+        (0, 0)
+    };
     let absolute = |w: &mut BitWriter, c: &mut Cursors| -> Result<(), FormatError> {
         let v = c.u16(ABSOLUTE, offset)?;
         if v >> wb != 0 {
@@ -461,6 +521,7 @@ fn join_payload(h: &[u8], n: usize, c: &mut Cursors, offset: u64) -> Result<Vec<
             absolute(&mut w, c)?;
         }
         let mut depth = 0u32;
+        let mut prev = 0u8;
         loop {
             if w.bit_len() > end_bits {
                 return Err(bad(
@@ -471,21 +532,31 @@ fn join_payload(h: &[u8], n: usize, c: &mut Cursors, offset: u64) -> Result<Vec<
                 ));
             }
             let k = c.byte(OPS, offset)?;
-            match k {
-                0..=4 => w.put((1u32 << k) - 1, k as u32 + 1),
-                5 => w.put(31, 5),
-                _ => return Err(bad(offset, "op", k, "0..=5")),
+            if k > 5 {
+                return Err(bad(offset, "op", k, "0..=5"));
             }
+            put_code(&mut w, if v3 { rank_of(prev, k) } else { k as u32 });
+            prev = k;
             match k {
                 0 => {
                     let d = c.residual(offset)?;
+                    if v3 && fits(d, st, sh) {
+                        w.put(0, 1);
+                        w.put_signed(d[0] as i32, st);
+                        w.put_signed(d[1] as i32, st);
+                        w.put_signed(d[2] as i32, sh);
+                        continue;
+                    }
+                    if v3 {
+                        w.put(1, 1);
+                    }
                     if d[0] == sentinel && d[1] == 0 && d[2] == 0 && we == 0 {
                         w.put_signed(sentinel as i32, wt);
                         w.put(0, wt + wh);
                         for _ in 0..3 {
                             absolute(&mut w, c)?;
                         }
-                    } else if d[0].abs() <= lim_t && d[1].abs() <= lim_t && d[2].abs() <= lim_h {
+                    } else if fits(d, wt, wh) {
                         w.put_signed(d[0] as i32, wt);
                         w.put_signed(d[1] as i32, wt);
                         w.put_signed(d[2] as i32, wh);
@@ -626,13 +697,15 @@ mod tests {
             assert_eq!(join(&streams, 128).unwrap(), raw);
             // Every traversal payload went into the field streams: the
             // records stream is the raw stream less those payloads, plus
-            // one flag byte per traversal block and the record count.
+            // one flag byte per traversal block (and its short widths in
+            // the version-3 code) and the record count.
             let (mut at, mut moved, mut traversals) = (0, 0, 0);
             while raw[at] == TAG_BLOCK {
                 let n = u32::from_le_bytes(raw[at + 4..at + 8].try_into().unwrap()) as usize;
                 if raw[at + 1] & 3 != 0 {
                     moved += n;
-                    traversals += 1;
+                    // The flag byte, and the short-width byte.
+                    traversals += 1 + (raw[at + 1] & KIND_V3 != 0) as usize;
                 }
                 at += BLOCK_HEADER_BYTES + n;
             }

@@ -109,6 +109,7 @@ fn one_long_strip_decodes_exactly_to_its_end() {
     use uts_format::{Encoder, Lattice, LatticeStrip, StripEdge, StripStep};
     for profile in [Profile::Paper, Profile::Compact, Profile::Compact2] {
         let header = Header {
+            version: uts_format::header::version_of(profile, Transport::Raw),
             profile,
             transport: Transport::Raw,
             lattice: Lattice {

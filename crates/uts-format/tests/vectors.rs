@@ -30,6 +30,15 @@ fn low_spike_grid() -> Mesh {
     m
 }
 
+/// Vectors of an older version that the current encoder no longer writes
+/// (it writes compact2 as version 3): decoded and checked, not re-encoded.
+const DECODE_ONLY: [&str; 4] = [
+    "icosahedron_compact2",
+    "icosphere_compact2",
+    "escape_compact2",
+    "escape_offset_compact2",
+];
+
 /// (name, source mesh, options) of every vector.
 fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
     let ico = procedural::icosahedron();
@@ -89,7 +98,30 @@ fn vectors() -> Vec<(&'static str, Mesh, PackOptions)> {
             low_spike_grid(),
             PackOptions::new(0.0142).with_profile(Profile::Compact2),
         ),
-        // Version 3 (transport 2, split zstd, profile compact2).
+        // Version 3 (profile compact2: the version-3 traversal code; and
+        // transport 2, split zstd).
+        (
+            "icosahedron_compact2_v3",
+            procedural::icosahedron(),
+            PackOptions::new(lmax)
+                .with_profile(Profile::Compact2)
+                .with_block_triangles(8),
+        ),
+        (
+            "icosphere_compact2_v3",
+            procedural::icosphere(2),
+            PackOptions::new(lmax / 4.0).with_profile(Profile::Compact2),
+        ),
+        (
+            "escape_compact2_v3",
+            spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact2),
+        ),
+        (
+            "escape_offset_compact2_v3",
+            low_spike_grid(),
+            PackOptions::new(0.0142).with_profile(Profile::Compact2),
+        ),
         (
             "icosphere_compact2_split",
             procedural::icosphere(2),
@@ -148,16 +180,21 @@ fn vectors_are_byte_exact_and_decode_to_their_triangles() {
         let (bytes, _, _) = pack_mesh(&mesh, &opts, Vec::new()).unwrap();
         let uts = dir().join(format!("{name}.uts"));
         let json = dir().join(format!("{name}.json"));
-        if write && !uts.exists() {
+        let reencode = !DECODE_ONLY.contains(&name);
+        if write && reencode && !uts.exists() {
             std::fs::create_dir_all(dir()).unwrap();
             std::fs::write(&uts, &bytes).unwrap();
             std::fs::write(&json, decoded_json(&bytes)).unwrap();
         }
         let stored = std::fs::read(&uts).unwrap_or_else(|e| panic!("{}: {e}", uts.display()));
-        assert_eq!(
-            stored, bytes,
-            "{name}.uts differs from what the encoder writes: bump the version"
-        );
+        if reencode {
+            assert_eq!(
+                stored, bytes,
+                "{name}.uts differs from what the encoder writes: bump the version"
+            );
+        } else {
+            assert_ne!(stored[4], bytes[4], "{name}: an older version");
+        }
         let text = std::fs::read_to_string(&json).unwrap();
         assert_eq!(
             text,

@@ -1,4 +1,5 @@
 //! Throwaway analysis: op and residual statistics of the compact2 traversal.
+#![allow(clippy::needless_range_loop, clippy::type_complexity)]
 use std::io::Cursor;
 use uts_format::pack::{measure_decoded_error, pack_mesh, PackOptions};
 use uts_format::{BlockReader, Profile};
@@ -349,6 +350,130 @@ fn fields(f: &uts_format::profile_compact2::FieldLog, n: f64, file: &[u8]) {
             "predictor choice, entropy (t1,t2)+h: per block {:.3}, oracle per vertex {:.3}, backward (3) {:.3}, backward (par/eq) {:.3} bits/tri",
             ent(&fixed), ent(&oracle), ent(&back), ent(&back2)
         );
+    }
+    {
+        // Two-level residual code per block: a flag bit, then short
+        // (wt1, wh1) or long (wt2, wh2) widths; escapes beyond long.
+        let bl = |x: u64| 64 - x.leading_zeros();
+        let mut one = 0u64;
+        let mut two = 0u64;
+        let mut start = 0;
+        for i in 0..f.blocks.len() {
+            let end_op = f.blocks.get(i + 1).map_or(f.ops.len(), |x| x.3);
+            let stop = f.resid[start..]
+                .iter()
+                .position(|r| r.2 >= end_op)
+                .map_or(f.resid.len(), |p| start + p);
+            let rs = &f.resid[start..stop];
+            start = stop;
+            let wb = f.blocks[i].2 as u64;
+            // hist[t][h]: bits needed (bit_length of magnitude; fits w when < w).
+            let mut hist = vec![[0u64; 18]; 18];
+            let mut widest = 0;
+            for r in rs {
+                let t = bl(r.0[0].unsigned_abs().max(r.0[1].unsigned_abs())).min(17) as usize;
+                let h = bl(r.0[2].unsigned_abs()).min(17) as usize;
+                hist[t][h] += 1;
+                widest = widest.max(t.max(h));
+            }
+            let need = widest as u64 + 1;
+            let esc = 3 * if need < wb { need } else { wb };
+            let fits = |t: usize, h: usize, wt: u64, wh: u64| (t as u64) < wt && (h as u64) < wh;
+            let mut b1 = u64::MAX;
+            for wt in 2..=16u64 {
+                for wh in 2..=16u64 {
+                    let mut c = 0;
+                    for t in 0..18 {
+                        for h in 0..18 {
+                            let k = hist[t][h];
+                            if k == 0 {
+                                continue;
+                            }
+                            c += (2 * wt + wh) * k + if fits(t, h, wt, wh) { 0 } else { esc * k };
+                        }
+                    }
+                    b1 = b1.min(c);
+                }
+            }
+            let mut b2 = u64::MAX;
+            for wt1 in 1..=8u64 {
+                for wh1 in 1..=6u64 {
+                    for wt2 in wt1..=16u64 {
+                        for wh2 in wh1..=16u64 {
+                            if wt2 < 2 || wh2 < 2 {
+                                continue;
+                            }
+                            let mut c = 10;
+                            for t in 0..18 {
+                                for h in 0..18 {
+                                    let k = hist[t][h];
+                                    if k == 0 {
+                                        continue;
+                                    }
+                                    c += k + if fits(t, h, wt1, wh1) {
+                                        (2 * wt1 + wh1) * k
+                                    } else if fits(t, h, wt2, wh2) {
+                                        (2 * wt2 + wh2) * k
+                                    } else {
+                                        (2 * wt2 + wh2 + esc) * k
+                                    };
+                                }
+                            }
+                            b2 = b2.min(c);
+                        }
+                    }
+                }
+            }
+            one += b1;
+            two += b2;
+        }
+        println!(
+            "residual+escape fixed bits/tri: one width {:.3}, two-level (flag bit) {:.3}",
+            one as f64 / n,
+            two as f64 / n
+        );
+        // Op codes: one prefix code per context (previous op), Huffman.
+        fn huff(counts: &[u64]) -> u64 {
+            let mut h: std::collections::BinaryHeap<std::cmp::Reverse<u64>> = counts
+                .iter()
+                .filter(|&&c| c > 0)
+                .map(|&c| std::cmp::Reverse(c))
+                .collect();
+            if h.len() == 1 {
+                return counts.iter().sum();
+            }
+            let mut total = 0;
+            while h.len() > 1 {
+                let a = h.pop().unwrap().0;
+                let b = h.pop().unwrap().0;
+                total += a + b;
+                h.push(std::cmp::Reverse(a + b));
+            }
+            total
+        }
+        let ops: Vec<u8> = f.ops.iter().copied().filter(|&o| o != 6).collect();
+        let mut c1 = vec![[0u64; 6]; 6];
+        let mut c2 = vec![[0u64; 6]; 36];
+        for w in ops.windows(3) {
+            c1[w[1] as usize][w[2] as usize] += 1;
+            c2[w[0] as usize * 6 + w[1] as usize][w[2] as usize] += 1;
+        }
+        let mut c0 = [0u64; 6];
+        for &o in &ops {
+            c0[o as usize] += 1;
+        }
+        for (k, c) in c1.iter().enumerate() {
+            let mut order: Vec<usize> = (0..6).collect();
+            order.sort_by_key(|&j| std::cmp::Reverse(c[j]));
+            let cost: u64 = order
+                .iter()
+                .enumerate()
+                .map(|(r, &j)| c[j] * if r < 5 { r as u64 + 1 } else { 5 })
+                .sum();
+            println!("  after {k}: counts {c:?} rank order {order:?} unary cost {cost}");
+        }
+        println!("ops prefix codes bits/tri: order0 Huffman {:.3}, per previous op {:.3}, per previous two {:.3}; counts after C {:?} after L {:?}",
+            huff(&c0) as f64 / n, c1.iter().map(|c| huff(c)).sum::<u64>() as f64 / n, c2.iter().map(|c| huff(c)).sum::<u64>() as f64 / n, c1[0], c1[1]);
     }
     // Per block, streams interleaved block by block; with and without a
     // joint tangent byte (both |d| <= 7: one byte, else 255 and two).
