@@ -8,6 +8,9 @@ Usage:
       [--rounds N] [--codec-bench PATH=LABEL ...]
 
 MESH.ply: binary PLY from `uts subdivide` (e.g. the bunny at Lmax = diagonal/1000).
+compact2+zstd19 rows: the split transport 2 in 65535-triangle blocks (the
+`uts pack` default), then in 16384-triangle blocks, then the plain zstd
+frame of transport 1.
 The uts side runs `cargo run --release -p uts-format --example codec_bench`.
 With --codec-bench (repeatable), prebuilt codec_bench binaries are run
 instead, their rows prefixed by LABEL (e.g. an old build copied aside beside

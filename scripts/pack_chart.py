@@ -9,6 +9,8 @@ Usage:
   scripts/pack_chart.py MESH.ply --lmax METRES [--uts PATH] [--out docs/pack_bits_vs_error.png]
 
 MESH.ply: a binary PLY from `uts subdivide` (e.g. the bunny at Lmax = 0.0005 m).
+Each uts point is `uts pack` with its defaults (compact2 + zstd: format
+version 3's split transport in 65535-triangle blocks).
 Writes the PNG and a JSON of every point beside it (same name, .json).
 """
 

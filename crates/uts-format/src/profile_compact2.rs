@@ -81,17 +81,30 @@ pub const OP_BY_RANK: [[u8; 6]; 6] = [
     [1, 0, 2, 3, 4, 5], // after D: L C E S R D
 ];
 
-/// The rank of `op` after `prev` (the inverse of [`OP_BY_RANK`]).
+/// The rank of each op after each previous op (the inverse of
+/// [`OP_BY_RANK`]).
+const RANK_OF: [[u8; 6]; 6] = {
+    let mut r = [[0u8; 6]; 6];
+    let mut p = 0;
+    while p < 6 {
+        let mut k = 0;
+        while k < 6 {
+            r[p][OP_BY_RANK[p][k] as usize] = k as u8;
+            k += 1;
+        }
+        p += 1;
+    }
+    r
+};
+
+/// The rank of `op` (0..=5) after `prev` (0..=5).
 #[inline]
 pub(crate) fn rank_of(prev: u8, op: u8) -> u32 {
-    OP_BY_RANK[prev as usize]
-        .iter()
-        .position(|&o| o == op)
-        .expect("every op has a rank") as u32
+    RANK_OF[prev as usize][op as usize] as u32
 }
 
 /// Writes code `k` (0..=5): `k` one bits, then a zero bit unless `k = 5`.
-#[inline]
+#[inline(always)]
 pub(crate) fn put_code(w: &mut BitWriter, k: u32) {
     if k < 5 {
         w.put((1u32 << k) - 1, k + 1);
@@ -1398,6 +1411,19 @@ mod tests {
             out.push((ctx, kind, p, tris));
         }
         out
+    }
+
+    #[test]
+    fn op_ranks_are_a_permutation_per_context() {
+        for p in 0..6u8 {
+            let mut seen = [false; 6];
+            for k in 0..6 {
+                let op = OP_BY_RANK[p as usize][k];
+                assert!(!seen[op as usize]);
+                seen[op as usize] = true;
+                assert_eq!(rank_of(p, op), k as u32);
+            }
+        }
     }
 
     #[test]
