@@ -82,6 +82,14 @@ impl<W: Write> Encoder<W> {
         let hb = header.to_bytes();
         crate::header::Header::from_bytes(&hb)
             .map_err(|e| FormatError::InvalidInput(format!("invalid header: {e}")))?;
+        let newest = crate::header::version_of(header.profile, header.transport);
+        if header.version != newest {
+            return Err(FormatError::InvalidInput(format!(
+                "this encoder writes {} files as version {newest}, not {}",
+                header.profile.name(),
+                header.version
+            )));
+        }
         w.write_all(&hb).map_err(io(0))?;
         let sink = match header.transport {
             Transport::Raw => Sink::Raw(w),

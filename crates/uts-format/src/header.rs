@@ -429,6 +429,35 @@ mod tests {
     }
 
     #[test]
+    fn versions_follow_profile_and_transport() {
+        let mut h = sample();
+        h.profile = Profile::Compact2;
+        h.paper_offset_bits = 0;
+        for (version, transport, ok) in [
+            (2, Transport::Raw, true),
+            (2, Transport::Zstd, true),
+            (2, Transport::ZstdSplit, false),
+            (3, Transport::Raw, true),
+            (3, Transport::ZstdSplit, true),
+            (1, Transport::Raw, false),
+        ] {
+            h.version = version;
+            h.transport = transport;
+            assert_eq!(
+                Header::from_bytes(&h.to_bytes()).is_ok(),
+                ok,
+                "{version} {transport:?}"
+            );
+        }
+        let mut p = sample();
+        p.transport = Transport::ZstdSplit;
+        assert!(Header::from_bytes(&p.to_bytes()).is_err());
+        p.transport = Transport::Raw;
+        p.version = 3;
+        assert!(Header::from_bytes(&p.to_bytes()).is_err());
+    }
+
+    #[test]
     fn every_bit_flip_is_caught() {
         let b = sample().to_bytes();
         for bit in 0..HEADER_BYTES * 8 {
