@@ -18,8 +18,11 @@ pub const MAGIC: [u8; 4] = *b"UTSF";
 /// Format constant: the newest version this crate writes and reads.
 /// Version 2 adds profile 2 (`compact2`); a file carries the lowest
 /// version that has its profile, so paper and compact files are version 1
-/// and unchanged.
-pub const VERSION: u16 = 2;
+/// and unchanged. Version 3 (profile 2) adds the version-3 traversal code
+/// (block kind bit 7: context op codes, two residual width classes) and
+/// transport 2 (split zstd); this crate writes compact2 files as version
+/// 3 and reads versions 2 and 3.
+pub const VERSION: u16 = 3;
 /// Format constant: size of the file header in bytes.
 pub const HEADER_BYTES: usize = 128;
 /// Format constant: widest lattice coordinate, bits (`n_vertex <= 31`).
@@ -80,6 +83,41 @@ pub enum Transport {
     Raw,
     /// The block stream as one zstd frame (sequential decoding only).
     Zstd,
+    /// Version 3, profile 2 only: the block stream with every traversal
+    /// payload's fields moved into byte-aligned streams of one field kind
+    /// each, as one zstd frame (sequential decoding only; the decoder holds
+    /// the decompressed streams). See [`crate::transport_split`].
+    #[serde(rename = "zstd-split")]
+    ZstdSplit,
+}
+
+impl Transport {
+    /// The header code of the transport.
+    pub fn code(self) -> u8 {
+        match self {
+            Transport::Raw => 0,
+            Transport::Zstd => 1,
+            Transport::ZstdSplit => 2,
+        }
+    }
+
+    /// Lower-case name (as `uts info` prints it).
+    pub fn name(self) -> &'static str {
+        match self {
+            Transport::Raw => "raw",
+            Transport::Zstd => "zstd",
+            Transport::ZstdSplit => "zstd-split",
+        }
+    }
+}
+
+/// The format version this crate writes for a profile (1 for paper and
+/// compact, 3 for compact2).
+pub fn version_of(profile: Profile, _transport: Transport) -> u16 {
+    match profile {
+        Profile::Compact2 => VERSION,
+        p => p.version(),
+    }
 }
 
 /// The view profile a file was made for (formula (1) inputs and the
@@ -101,6 +139,11 @@ pub struct ViewRecord {
 /// The decoded file header.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Header {
+    /// Format version (header bytes 4..6): 1 for paper and compact; 2 or 3
+    /// for compact2 (3: block kinds may use the version-3 traversal code,
+    /// and transport 2 is allowed). Not serialized.
+    #[serde(skip)]
+    pub version: u16,
     /// Record layout of the blocks.
     pub profile: Profile,
     /// Transport of the block stream.
@@ -148,12 +191,9 @@ impl Header {
     pub fn to_bytes(&self) -> [u8; HEADER_BYTES] {
         let mut b = [0u8; HEADER_BYTES];
         b[0..4].copy_from_slice(&MAGIC);
-        b[4..6].copy_from_slice(&self.profile.version().to_le_bytes());
+        b[4..6].copy_from_slice(&self.version.to_le_bytes());
         b[6] = self.profile.code();
-        b[7] = match self.transport {
-            Transport::Raw => 0,
-            Transport::Zstd => 1,
-        };
+        b[7] = self.transport.code();
         b[8] = self.n_vertex as u8;
         b[9] = self.paper_offset_bits as u8;
         b[10..14].copy_from_slice(&self.max_block_triangles.to_le_bytes());
@@ -215,19 +255,32 @@ impl Header {
                 ))
             }
         };
-        if version != profile.version() {
+        let transport = match b[7] {
+            0 => Transport::Raw,
+            1 => Transport::Zstd,
+            2 if profile == Profile::Compact2 => Transport::ZstdSplit,
+            t => {
+                return Err(bad(
+                    "transport",
+                    7,
+                    t,
+                    "0 (raw), 1 (zstd), or 2 (split zstd) for profile 2",
+                ))
+            }
+        };
+        let version_ok = match (profile, transport) {
+            (Profile::Compact2, Transport::ZstdSplit) => version == 3,
+            (Profile::Compact2, _) => version == 2 || version == 3,
+            (p, _) => version == p.version(),
+        };
+        if !version_ok {
             return Err(bad(
                 "version",
                 4,
                 version,
-                "1 for profiles 0 and 1, 2 for profile 2",
+                "1 for profiles 0 and 1; 2 or 3 for profile 2 (3 with transport 2)",
             ));
         }
-        let transport = match b[7] {
-            0 => Transport::Raw,
-            1 => Transport::Zstd,
-            t => return Err(bad("transport", 7, t, "0 (raw) or 1 (zstd)")),
-        };
         let n_vertex = b[8] as u32;
         if !(1..=MAX_N_VERTEX).contains(&n_vertex) {
             return Err(bad("n_vertex", 8, n_vertex, "1..=31"));
@@ -315,6 +368,7 @@ impl Header {
             None
         };
         Ok(Header {
+            version,
             profile,
             transport,
             lattice: Lattice { origin_m, dl_m },
@@ -340,6 +394,7 @@ mod tests {
 
     pub(crate) fn sample() -> Header {
         Header {
+            version: 1,
             profile: Profile::Paper,
             transport: Transport::Raw,
             lattice: Lattice {
@@ -371,6 +426,35 @@ mod tests {
         h2.profile = Profile::Compact;
         h2.paper_offset_bits = 0;
         assert_eq!(Header::from_bytes(&h2.to_bytes()).unwrap(), h2);
+    }
+
+    #[test]
+    fn versions_follow_profile_and_transport() {
+        let mut h = sample();
+        h.profile = Profile::Compact2;
+        h.paper_offset_bits = 0;
+        for (version, transport, ok) in [
+            (2, Transport::Raw, true),
+            (2, Transport::Zstd, true),
+            (2, Transport::ZstdSplit, false),
+            (3, Transport::Raw, true),
+            (3, Transport::ZstdSplit, true),
+            (1, Transport::Raw, false),
+        ] {
+            h.version = version;
+            h.transport = transport;
+            assert_eq!(
+                Header::from_bytes(&h.to_bytes()).is_ok(),
+                ok,
+                "{version} {transport:?}"
+            );
+        }
+        let mut p = sample();
+        p.transport = Transport::ZstdSplit;
+        assert!(Header::from_bytes(&p.to_bytes()).is_err());
+        p.transport = Transport::Raw;
+        p.version = 3;
+        assert!(Header::from_bytes(&p.to_bytes()).is_err());
     }
 
     #[test]
