@@ -397,11 +397,15 @@ fn xy_of(x: i32, y: i32) -> u64 {
 /// The index word of the triangle after the one with index word `pi`
 /// (`ia | ib << 16 | ic << 32`) across the edge of control bit `e`, with
 /// new vertex `nv`: `[ic, ib, nv]` for `BC`, `[ia, ic, nv]` for `CA`.
+/// `ic` is always the last listed vertex, `nv - 1` (a strip's base adds
+/// its three vertices in order, every record one), so the kept index is
+/// masked by the control bit and `nv - 1` shifted into the other field:
+/// no select between two candidate words.
 #[inline(always)]
 fn next_corners(pi: u64, e: u64, nv: usize) -> u64 {
-    let bc = ((pi >> 32) & 0xFFFF) | (pi & 0xFFFF_0000);
-    let ca = (pi & 0xFFFF) | ((pi >> 16) & 0xFFFF_0000);
-    (if e & 1 == 0 { bc } else { ca }) | ((nv as u64) << 32)
+    debug_assert_eq!((pi >> 32) & 0xFFFF, nv as u64 - 1);
+    let sh = (e & 1) << 4;
+    (pi & (0xFFFF_0000 >> sh)) | ((nv as u64 - 1) << sh) | ((nv as u64) << 32)
 }
 
 /// An index word as the `[ia, ib, ic, 0]` of [`IndexedStrips::corners`].

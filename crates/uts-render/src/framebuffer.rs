@@ -143,7 +143,7 @@ impl FrameBuffer {
     /// `payload` only when the word can win: a stored word at or below
     /// `key << 24` (a nearer hit, or the same depth with payload 0) beats
     /// every word with this key. The same stored words as the eager form.
-    #[inline]
+    #[inline(always)]
     pub fn write_min_lazy(&self, col: u32, row: u32, key: u64, payload: impl FnOnce() -> u32) {
         let i = row as usize * self.width as usize + col as usize;
         let slot = &self.words[i];

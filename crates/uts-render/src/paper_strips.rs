@@ -238,8 +238,10 @@ fn kernel(
             fb.write_min_lazy(col, row, key, || {
                 normal_code::encode_i64(plane_normal(&[corner(ia), corner(ib), corner(ic)]))
             });
-            c.writes += 1;
         }
+        // Counted once per pass, not per write (a counter in memory would
+        // be loaded and stored again after every write's atomic).
+        c.writes += n_hits as u64;
     }
 }
 
