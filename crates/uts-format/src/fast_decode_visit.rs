@@ -1,9 +1,12 @@
 //! A paper-profile block decoded straight into the form a streaming
 //! renderer consumes: its vertex list and, per triangle, three indices
 //! into it ([`IndexedStrips`]), instead of three lattice points per
-//! triangle. A strip's base triangle adds three vertices and every
-//! following record one (its new vertex, or an escape's absolute vertex);
-//! the record's control bit picks the shared edge from the previous
+//! triangle. Every triangle adds one vertex, its last corner (a record's
+//! new vertex, or an escape's absolute vertex), listed at the triangle's
+//! position, so that triangle `k`'s corner 2 is vertex `k`
+//! ([`IndexedStrips::last_corner_is_triangle`]: the renderer reads those
+//! corners in order); a strip's base adds its first two corners too,
+//! listed after the block's triangles' vertices. The record's control bit picks the shared edge from the previous
 //! triangle's indices (`[c, b, v]` for `BC`, `[a, c, v]` for `CA`,
 //! [`crate::strip::next_triangle`]), so the renderer does not have to find
 //! the strip structure again by comparing points.
@@ -56,6 +59,9 @@ pub struct IndexedStrips {
     /// Per triangle: the indices of corners 0, 1, 2 into the vertex list,
     /// and a zero.
     corners: Vec<[u16; 4]>,
+    /// Whether triangle `k`'s corner 2 is vertex `k` for every `k` (the
+    /// decoder's layout).
+    last_corner_is_triangle: bool,
     /// The block's stored (exact) box, `[min, max]` in lattice units.
     pub bbox_lsb: [[i32; 3]; 2],
     /// The block's stored normal cone.
@@ -76,6 +82,7 @@ impl IndexedStrips {
             z: Vec::new(),
             n_points: 0,
             corners: Vec::new(),
+            last_corner_is_triangle: true,
             bbox_lsb: [[0; 3]; 2],
             normal_cone: NormalCone::ALL,
         }
@@ -103,6 +110,15 @@ impl IndexedStrips {
     /// zero.
     pub fn corners(&self) -> &[[u16; 4]] {
         &self.corners
+    }
+
+    /// Whether corner 2 of every triangle `k` is vertex `k` (so the
+    /// renderer reads those corners in order instead of gathering them):
+    /// true for the decoder's blocks, whose vertex list holds each
+    /// triangle's last corner at its triangle's position and every strip
+    /// base's first two corners after those.
+    pub fn last_corner_is_triangle(&self) -> bool {
+        self.last_corner_is_triangle
     }
 
     /// Triangle `k` as lattice points.
@@ -133,7 +149,9 @@ impl IndexedStrips {
                 hi[k] = hi[k].max(p[k]);
             }
         }
+        let last_corner_is_triangle = corners.iter().enumerate().all(|(k, c)| c[2] as usize == k);
         Some(IndexedStrips {
+            last_corner_is_triangle,
             n_points: n,
             xy: points.iter().map(|p| xy_of(p[0], p[1])).collect(),
             z: points.iter().map(|p| p[2]).collect(),
@@ -151,6 +169,7 @@ impl IndexedStrips {
     fn clear(&mut self) {
         self.n_points = 0;
         self.corners.clear();
+        self.last_corner_is_triangle = true;
     }
 }
 
@@ -394,18 +413,17 @@ fn xy_of(x: i32, y: i32) -> u64 {
     x as u32 as u64 | (y as u32 as u64) << 32
 }
 
-/// The index word of the triangle after the one with index word `pi`
-/// (`ia | ib << 16 | ic << 32`) across the edge of control bit `e`, with
-/// new vertex `nv`: `[ic, ib, nv]` for `BC`, `[ia, ic, nv]` for `CA`.
-/// `ic` is always the last listed vertex, `nv - 1` (a strip's base adds
-/// its three vertices in order, every record one), so the kept index is
-/// masked by the control bit and `nv - 1` shifted into the other field:
-/// no select between two candidate words.
+/// The index word of triangle `k` (`ia | ib << 16 | ic << 32`), after the
+/// one with index word `pi` across the edge of control bit `e`: `[ic, ib,
+/// k]` for `BC`, `[ia, ic, k]` for `CA`. The previous triangle's `ic` is
+/// always vertex `k - 1` (the decoder's layout), so the kept index is
+/// masked by the control bit and `k - 1` shifted into the other field: no
+/// select between two candidate words.
 #[inline(always)]
-fn next_corners(pi: u64, e: u64, nv: usize) -> u64 {
-    debug_assert_eq!((pi >> 32) & 0xFFFF, nv as u64 - 1);
+fn next_corners(pi: u64, e: u64, k: usize) -> u64 {
+    debug_assert_eq!((pi >> 32) & 0xFFFF, k as u64 - 1);
     let sh = (e & 1) << 4;
-    (pi & (0xFFFF_0000 >> sh)) | ((nv as u64 - 1) << sh) | ((nv as u64) << 32)
+    (pi & (0xFFFF_0000 >> sh)) | ((k as u64 - 1) << sh) | ((k as u64) << 32)
 }
 
 /// An index word as the `[ia, ib, ic, 0]` of [`IndexedStrips::corners`].
@@ -516,7 +534,9 @@ mod avx2 {
         // Lanes 0 and 1 of a vertex as one 64-bit word (`x | y << 32`),
         // lane 2 as `z`.
         let split = |v: __m128i| (_mm_cvtsi128_si64(v) as u64, _mm_extract_epi32::<2>(v));
-        let (mut pos, mut done, mut nv) = (0u64, 0usize, 0usize);
+        // Triangle `k`'s last corner is vertex `k`; strip bases' first two
+        // corners follow the `total` of those, from `sb` on.
+        let (mut pos, mut done, mut sb) = (0u64, 0usize, total);
         while done < total {
             if pos + head_bits > len_bits {
                 return Err(Fallback);
@@ -526,7 +546,7 @@ mod avx2 {
             // `len_bytes + PAD_BYTES <= buf.len()`.
             let len = (load(src, pos) & mask(w_strip)) as usize + 1;
             pos += w_strip as u64;
-            if len > total - done || nv + len + 2 > MAX_STRIP_VERTICES.min(xy.len()) {
+            if len > total - done || sb + 2 > MAX_STRIP_VERTICES.min(xy.len()) {
                 return Err(Fallback);
             }
             let a = absolute(src, pos, n);
@@ -535,25 +555,27 @@ mod avx2 {
             pos += 3 * abs_bits;
             lo = _mm_min_epi32(lo, _mm_min_epi32(a, _mm_min_epi32(b, c)));
             hi = _mm_max_epi32(hi, _mm_max_epi32(a, _mm_max_epi32(b, c)));
-            for (j, v) in [a, b, c].into_iter().enumerate() {
-                (xy[nv + j], zs[nv + j]) = split(v);
-            }
-            let mut pi = nv as u64 | ((nv as u64 + 1) << 16) | ((nv as u64 + 2) << 32);
+            // `done < total < sb + 2 <= xy.len()`, checked above.
+            (xy[sb], zs[sb]) = split(a);
+            (xy[sb + 1], zs[sb + 1]) = split(b);
+            (xy[done], zs[done]) = split(c);
+            let mut pi = sb as u64 | ((sb as u64 + 1) << 16) | ((done as u64) << 32);
             corners[done] = corners_of(pi);
-            nv += 3;
+            sb += 2;
             // The bit after the strip's last record, without escapes.
             let mut records_end = pos + (len as u64 - 1) * rec;
             if records_end > len_bits {
                 return Err(Fallback);
             }
             let mut t0 = a;
-            // `nv + len + 2 <= xy.len()` was checked above.
-            let new_xy = xy[nv..nv + len - 1].iter_mut();
-            let new_z = zs[nv..nv + len - 1].iter_mut();
-            for ((slot, pxy), pz) in corners[done + 1..done + len]
+            // `done + len <= total < xy.len()` was checked above.
+            let new_xy = xy[done + 1..done + len].iter_mut();
+            let new_z = zs[done + 1..done + len].iter_mut();
+            for (((slot, pxy), pz), k) in corners[done + 1..done + len]
                 .iter_mut()
                 .zip(new_xy)
                 .zip(new_z)
+                .zip(done + 1..)
             {
                 // SAFETY: `pos < records_end <= len_bits` (`records_end`
                 // grows by the absolute vertex of each escape, checked).
@@ -580,9 +602,8 @@ mod avx2 {
                 lo = _mm_min_epi32(lo, c);
                 hi = _mm_max_epi32(hi, c);
                 (*pxy, *pz) = split(c);
-                pi = next_corners(pi, w, nv);
+                pi = next_corners(pi, w, k);
                 *slot = corners_of(pi);
-                nv += 1;
             }
             done += len;
         }
@@ -601,7 +622,8 @@ mod avx2 {
         {
             return Err(Fallback);
         }
-        out.n_points = nv;
+        out.n_points = sb;
+        out.last_corner_is_triangle = true;
         Ok(())
     }
 }
@@ -636,25 +658,27 @@ fn decode_w<const WO: u32>(
             hi[k] = hi[k].max(p[k]);
         }
     };
-    let (mut done, mut nv) = (0usize, 0usize);
+    // Triangle `k`'s last corner is vertex `k`; strip bases' first two
+    // corners follow the `total` of those, from `sb` on.
+    let (mut done, mut sb) = (0usize, total);
     while done < total {
         let len = strip_len(&mut r, ctx, total - done)?;
-        // The strip's vertices: its base triangle and one per record.
-        if nv + len + 2 > xy.len() {
+        // The strip's base adds two vertices after the `total`.
+        if sb + 2 > MAX_STRIP_VERTICES.min(xy.len()) {
             return Err(Fallback);
         }
         let base = [abs(&mut r), abs(&mut r), abs(&mut r)];
-        for (j, p) in base.iter().enumerate() {
+        for (&j, p) in [sb, sb + 1, done].iter().zip(&base) {
             add(*p);
-            (xy[nv + j], zs[nv + j]) = (xy_of(p[0], p[1]), p[2]);
+            (xy[j], zs[j]) = (xy_of(p[0], p[1]), p[2]);
         }
-        let mut pi = [nv as u16, nv as u16 + 1, nv as u16 + 2];
-        nv += 3;
+        let mut pi = [sb as u16, sb as u16 + 1, done as u16];
+        sb += 2;
         corners[done] = [pi[0], pi[1], pi[2], 0];
         // Corner 0 of the next triangle is `c` (edge BC) or `a` (CA), so
         // only the current triangle's points are needed.
         let mut cur = base;
-        for slot in corners[done + 1..done + len].iter_mut() {
+        for (slot, nv) in corners[done + 1..done + len].iter_mut().zip(done + 1..) {
             let (edge, d) = if rec <= crate::fast_decode::PEEK_BITS {
                 let w = r.peek();
                 r.skip(rec);
@@ -687,7 +711,6 @@ fn decode_w<const WO: u32>(
             add(v);
             (xy[nv], zs[nv]) = (xy_of(v[0], v[1]), v[2]);
             pi = [i0, i1, nv as u16];
-            nv += 1;
             *slot = [pi[0], pi[1], pi[2], 0];
             cur = [t0, t1, v];
         }
@@ -697,7 +720,8 @@ fn decode_w<const WO: u32>(
     if [lo, hi] != ctx.bbox {
         return Err(Fallback);
     }
-    out.n_points = nv;
+    out.n_points = sb;
+    out.last_corner_is_triangle = true;
     Ok(())
 }
 
@@ -856,6 +880,10 @@ mod tests {
                 let n = out.xy().len();
                 prop_assert_eq!(n, out.z().len());
                 prop_assert!(got.is_none() || out.corners().iter().all(|c| c[..3].iter().all(|&i| (i as usize) < n) && c[3] == 0));
+                // The layout the renderer reads in order: triangle `k`'s
+                // corner 2 is vertex `k`.
+                prop_assert!(got.is_none() || (out.last_corner_is_triangle()
+                    && out.corners().iter().enumerate().all(|(k, c)| c[2] as usize == k)));
             }
             // The dispatching entry point.
             let got = decode_paper(n_vertex, offset_bits, &ctx, &buf, payload.len(), &mut out)

@@ -179,21 +179,38 @@ fn kernel(
     let last = n - 1;
     let mut outcome = [0u8; CHUNK];
     let mut pending = [(0u32, 0u32, 0u32); CHUNK];
-    for idx in s.corners().chunks(CHUNK) {
+    let seq = s.last_corner_is_triangle();
+    for (ci, idx) in s.corners().chunks(CHUNK).enumerate() {
         let len = idx.len();
         let mut counts = [0u64; 8];
         let mut hits = [0u64; CHUNK / 64];
-        triangle_pass::run_indexed(
-            view,
-            qxy,
-            qz,
-            idx,
-            nzy,
-            cull_back,
-            &mut outcome[..len],
-            &mut counts,
-            &mut hits,
-        );
+        if seq {
+            // The decoder's layout: corner 2 of triangle `k` is vertex `k`.
+            triangle_pass::run_indexed_seq(
+                view,
+                qxy,
+                qz,
+                idx,
+                nzy,
+                ci * CHUNK,
+                cull_back,
+                &mut outcome[..len],
+                &mut counts,
+                &mut hits,
+            );
+        } else {
+            triangle_pass::run_indexed(
+                view,
+                qxy,
+                qz,
+                idx,
+                nzy,
+                cull_back,
+                &mut outcome[..len],
+                &mut counts,
+                &mut hits,
+            );
+        }
         c.degenerate += counts[triangle_pass::DEGENERATE as usize];
         c.back_culled += counts[triangle_pass::BACK as usize];
         c.near_culled += counts[triangle_pass::NEAR as usize];
@@ -290,6 +307,74 @@ mod tests {
             corners.push([cur[0], cur[1], cur[2], 0]);
         }
         (pts, corners)
+    }
+
+    /// On the decoder's own blocks (a packed torus, whose layout lists
+    /// triangle `k`'s corner 2 as vertex `k`, so the pass reads those
+    /// corners in order), the strip path writes the same frame buffer and
+    /// counts as stages 1-4 triangle by triangle, from outside, close up
+    /// (splits) and inside, with both cullings and supersampling, in the
+    /// AVX-512 and the portable builds.
+    #[test]
+    fn decoded_blocks_equal_the_per_triangle_stages() {
+        use std::io::Cursor;
+        use uts_format::pack::{pack_mesh, PackOptions};
+        use uts_format::{IndexedReader, Profile, StripVisitor, Visited};
+        let mesh = uts_mesh::procedural::torus(0.3, 0.1, 200, 60);
+        let opts = PackOptions::new(0.02)
+            .with_profile(Profile::Paper)
+            .with_block_triangles(500);
+        let (bytes, _, _) = pack_mesh(&mesh, &opts, Vec::new()).expect("packs");
+        let mut ir = IndexedReader::open(Cursor::new(bytes.clone())).expect("opens");
+        let lat = ir.header().lattice;
+        let mut v = StripVisitor::new(&ir, Cursor::new(bytes)).expect("paper");
+        let mut blocks = Vec::new();
+        let mut all = Vec::new();
+        for i in 0..ir.index().len() as u32 {
+            let mut s = IndexedStrips::new();
+            assert_eq!(v.block_unless(i, &mut s, |_, _| false), Visited::Decoded);
+            assert!(s.last_corner_is_triangle());
+            assert_eq!(s.triangles(), ir.block(i).expect("decodes").triangles);
+            all.extend(s.triangles());
+            blocks.push(s);
+        }
+        let scene = LatticeBox::around(&all).unwrap();
+        let views = [
+            ([0.2, 0.5, 0.9], [0.0; 3]),
+            ([0.31, 0.05, 0.12], [0.3, 0.0, 0.0]),
+            ([0.0, 0.0, 0.0], [1.0, 0.2, 0.0]),
+        ];
+        for (eye, look) in views {
+            for k in [1u32, 4] {
+                let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0, 96, 71);
+                let grid = cam.ray_grid(k).expect("grid");
+                let view = LatticeView::new(&grid, &lat, scene).expect("view");
+                for culling in [FaceCulling::Back, FaceCulling::None] {
+                    let sub = Subdivision { max_depth: 3 };
+                    let run = |strips: bool| {
+                        let fb = FrameBuffer::new(view.width as u32, view.height as u32);
+                        let mut c = Counters::default();
+                        for s in &blocks {
+                            if strips {
+                                draw_strips(&view, &fb, s, culling, sub, &mut c);
+                            } else {
+                                for t in s.triangles() {
+                                    paper::draw(&view, &fb, &t, culling, sub, &mut c);
+                                }
+                            }
+                        }
+                        (fb.words(), c)
+                    };
+                    let want = run(false);
+                    assert!(want.1.writes > 0);
+                    assert_eq!(run(true), want, "{eye:?} ss{k} {culling:?}");
+                    crate::cpu_features::force_portable(true);
+                    let portable = run(true);
+                    crate::cpu_features::force_portable(false);
+                    assert_eq!(portable, want, "portable {eye:?} ss{k} {culling:?}");
+                }
+            }
+        }
     }
 
     proptest! {

@@ -89,11 +89,13 @@ fn run_any(
 ) {
     let n = tris.len().min(idx.len());
     let tris = &tris[..n];
+    let nzy = &v.nzy[..];
     classify(
         view,
         &idx[..n],
-        &v.nzy,
+        nzy,
         |k, _| tris[k],
+        |_, [ia, ib, ic]| [nzy[ia], nzy[ib], nzy[ic]],
         cull_back,
         out,
         counts,
@@ -174,8 +176,101 @@ fn run_indexed_any(
                 [c as u32 as i32, (c >> 32) as u32 as i32, z[ic]],
             ]
         },
+        |_, [ia, ib, ic]| [nzy[ia], nzy[ib], nzy[ic]],
         cull_back,
         out,
+        counts,
+        hits,
+    );
+}
+
+/// [`run_indexed`] for triangles whose corner 2 is vertex `off + k` (the
+/// `k`-th triangle's): those corners and their pointer words are read in
+/// order (contiguous loads) instead of gathered, 6 gathers per 8 triangles
+/// instead of 9. The same outcomes as [`run_indexed`] wherever `idx[k][2]
+/// == off + k` for every `k` (otherwise corner 2 is still vertex `off +
+/// k`). Outcomes are written for the first `min(idx.len(), out.len(),
+/// nzy.len() - off)` triangles.
+#[allow(clippy::too_many_arguments)]
+pub fn run_indexed_seq(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    off: usize,
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu_features::has_avx512() {
+            // SAFETY: the CPU has every feature `run_indexed_seq_avx512` is
+            // compiled for (F, DQ, VL, BW), checked just above.
+            unsafe {
+                run_indexed_seq_avx512(view, xy, z, idx, nzy, off, cull_back, out, counts, hits)
+            };
+            return;
+        }
+    }
+    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn run_indexed_seq_avx512(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    off: usize,
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits);
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn run_indexed_seq_any(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    idx: &[[u16; 4]],
+    nzy: &[u64],
+    off: usize,
+    cull_back: bool,
+    out: &mut [u8],
+    counts: &mut [u64; 8],
+    hits: &mut [u64],
+) {
+    let len = nzy.len();
+    let (xy, z) = (&xy[..len], &z[..len]);
+    let off = off.min(len);
+    let n = idx.len().min(out.len()).min(len - off);
+    let (cxy, cz, cp) = (&xy[off..off + n], &z[off..off + n], &nzy[off..off + n]);
+    classify(
+        view,
+        &idx[..n],
+        nzy,
+        #[inline(always)]
+        |k, [ia, ib, _]| {
+            let (a, b, c) = (xy[ia], xy[ib], cxy[k]);
+            [
+                [a as u32 as i32, (a >> 32) as u32 as i32, z[ia]],
+                [b as u32 as i32, (b >> 32) as u32 as i32, z[ib]],
+                [c as u32 as i32, (c >> 32) as u32 as i32, cz[k]],
+            ]
+        },
+        |k, [ia, ib, _]| [nzy[ia], nzy[ib], cp[k]],
+        cull_back,
+        &mut out[..n],
         counts,
         hits,
     );
@@ -190,6 +285,7 @@ fn classify(
     idx: &[[u16; 4]],
     nzy: &[u64],
     tri: impl Fn(usize, [usize; 3]) -> LatticeTriangle,
+    ptrs: impl Fn(usize, [usize; 3]) -> [u64; 3],
     cull_back: bool,
     out: &mut [u8],
     counts: &mut [u64; 8],
@@ -207,7 +303,7 @@ fn classify(
         let [ia, ib, ic, _] = idx[k].map(|i| (i as usize).min(last));
         let t = &tri(k, [ia, ib, ic]);
         // Both pointers and the near flag in one word per corner.
-        let (pa, pb, pc) = (nzy[ia], nzy[ib], nzy[ic]);
+        let [pa, pb, pc] = ptrs(k, [ia, ib, ic]);
         let (za, zb, zc) = (pa as u32 as i32, pb as u32 as i32, pc as u32 as i32);
         let (ya, yb, yc) = ((pa >> 32) as i32, (pb >> 32) as i32, (pc >> 32) as i32);
         let u = [
