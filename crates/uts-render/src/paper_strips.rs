@@ -179,6 +179,8 @@ fn kernel(
     let last = n - 1;
     let mut outcome = [0u8; CHUNK];
     let mut pending = [(0u32, 0u32, 0u32); CHUNK];
+    // Per triangle of a pass in the decoder's layout, its hit's ray.
+    let mut rays = [0u64; CHUNK];
     let seq = s.last_corner_is_triangle();
     for (ci, idx) in s.corners().chunks(CHUNK).enumerate() {
         let len = idx.len();
@@ -197,6 +199,7 @@ fn kernel(
                 &mut outcome[..len],
                 &mut counts,
                 &mut hits,
+                &mut rays[..len],
             );
         } else {
             triangle_pass::run_indexed(
@@ -227,6 +230,15 @@ fn kernel(
             while bits != 0 {
                 let k = wi * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
+                if seq && outcome[k] != triangle_pass::SPLIT {
+                    // The ray, from the pass.
+                    let w = rays[k];
+                    let (col, row) = (w as u32, (w >> 32) as u32);
+                    fb.prefetch(col, row);
+                    pending[n_hits] = (k as u32, col, row);
+                    n_hits += 1;
+                    continue;
+                }
                 let [ia, ib, ic, _] = idx[k].map(|i| (i as usize).min(last));
                 if outcome[k] == triangle_pass::SPLIT {
                     let t = [corner(ia), corner(ib), corner(ic)];

@@ -90,7 +90,7 @@ fn run_any(
     let n = tris.len().min(idx.len());
     let tris = &tris[..n];
     let nzy = &v.nzy[..];
-    classify(
+    classify::<false>(
         view,
         &idx[..n],
         nzy,
@@ -100,6 +100,7 @@ fn run_any(
         out,
         counts,
         hits,
+        &mut [],
     );
 }
 
@@ -163,7 +164,7 @@ fn run_indexed_any(
     hits: &mut [u64],
 ) {
     let (xy, z) = (&xy[..nzy.len()], &z[..nzy.len()]);
-    classify(
+    classify::<false>(
         view,
         idx,
         nzy,
@@ -181,6 +182,7 @@ fn run_indexed_any(
         out,
         counts,
         hits,
+        &mut [],
     );
 }
 
@@ -203,6 +205,7 @@ pub fn run_indexed_seq(
     out: &mut [u8],
     counts: &mut [u64; 8],
     hits: &mut [u64],
+    cr: &mut [u64],
 ) {
     #[cfg(target_arch = "x86_64")]
     {
@@ -210,12 +213,12 @@ pub fn run_indexed_seq(
             // SAFETY: the CPU has every feature `run_indexed_seq_avx512` is
             // compiled for (F, DQ, VL, BW), checked just above.
             unsafe {
-                run_indexed_seq_avx512(view, xy, z, idx, nzy, off, cull_back, out, counts, hits)
+                run_indexed_seq_avx512(view, xy, z, idx, nzy, off, cull_back, out, counts, hits, cr)
             };
             return;
         }
     }
-    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits);
+    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits, cr);
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -232,8 +235,9 @@ unsafe fn run_indexed_seq_avx512(
     out: &mut [u8],
     counts: &mut [u64; 8],
     hits: &mut [u64],
+    cr: &mut [u64],
 ) {
-    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits);
+    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits, cr);
 }
 
 #[inline(always)]
@@ -249,13 +253,14 @@ fn run_indexed_seq_any(
     out: &mut [u8],
     counts: &mut [u64; 8],
     hits: &mut [u64],
+    cr: &mut [u64],
 ) {
     let len = nzy.len();
     let (xy, z) = (&xy[..len], &z[..len]);
     let off = off.min(len);
     let n = idx.len().min(out.len()).min(len - off);
     let (cxy, cz, cp) = (&xy[off..off + n], &z[off..off + n], &nzy[off..off + n]);
-    classify(
+    classify::<true>(
         view,
         &idx[..n],
         nzy,
@@ -273,6 +278,7 @@ fn run_indexed_seq_any(
         &mut out[..n],
         counts,
         hits,
+        cr,
     );
 }
 
@@ -280,7 +286,7 @@ fn run_indexed_seq_any(
 /// `tri(k, [ia, ib, ic])` (its indices, each at most `nzy.len() - 1`).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn classify(
+fn classify<const CR: bool>(
     view: &LatticeView,
     idx: &[[u16; 4]],
     nzy: &[u64],
@@ -290,12 +296,16 @@ fn classify(
     out: &mut [u8],
     counts: &mut [u64; 8],
     hits: &mut [u64],
+    cr: &mut [u64],
 ) {
     let n = idx.len().min(out.len());
     let Some(last) = nzy.len().checked_sub(1) else {
         hits.iter_mut().for_each(|w| *w = 0);
         return;
     };
+    // With `CR`, every triangle's pointer-word maximum less one (a hit's
+    // ray, `col | row << 32`) into `cr`.
+    let cr = if CR { &mut cr[..n] } else { cr };
     let (w, h) = (view.width as i32, view.height as i32);
     let hi = view.h_i;
     let hf = view.h_frac_fx;
@@ -359,6 +369,10 @@ fn classify(
             o7
         };
         out[k] = o;
+        if CR {
+            cr[k] =
+                (zmax.wrapping_sub(1) as u32 as u64) | ((ymax.wrapping_sub(1) as u32 as u64) << 32);
+        }
     }
     // The counts and the hit mask in the same (SIMD-compiled) function:
     // byte compares, eight or 64 outcomes at a time.
