@@ -595,9 +595,17 @@ impl Ctx<'_> {
     fn chart(&self, charts: &Charts, c: usize, keep: bool, sc: &mut Scratch, out: &mut ChunkOut) {
         let prep = self.prep;
         let ch = charts.chart(c);
-        let Some(dom) = Domain::new(prep, ch, &charts.owner, c as u32, self.target) else {
-            out.internal = true;
-            return;
+        let fresh;
+        let dom = match charts.domains.get(c).and_then(|d| d.as_ref()) {
+            Some(d) => d,
+            None => {
+                let Some(d) = Domain::new(prep, ch, &charts.owner, c as u32, self.target) else {
+                    out.internal = true;
+                    return;
+                };
+                fresh = d;
+                &fresh
+            }
         };
         let eds: Vec<[EdgeData; 3]> = ch
             .iter()
@@ -634,7 +642,7 @@ impl Ctx<'_> {
                 sc.ring_n.push(tc.n[k] * (1.0 - s) + tc.n[(k + 1) % 3] * s);
             }
         }
-        let ring = Ring2::new(&dom, &counts);
+        let ring = Ring2::new(dom, &counts);
         let scheme = self.scheme;
         // Lattice spacing: the largest stretch of any triangle's edges or
         // interior, measured against its projected shape: the tilt of a
@@ -662,14 +670,15 @@ impl Ctx<'_> {
             stretch = stretch.max(st);
         }
         let h = LATTICE_SPACING / stretch;
+        let last = std::cell::Cell::new(usize::MAX);
         let map = |p: glam::DVec2| -> (DVec3, DVec3) {
-            let (lt, b, _) = dom.locate(p);
+            let (lt, b, _) = dom.locate_near(p, &last);
             let (tc, _) = &ctxs[lt];
             let x = interior_point(scheme, tc, b);
             let n = tc.n[0] * b[0] + tc.n[1] * b[1] + tc.n[2] * b[2];
             (x, n)
         };
-        if !chart::tessellate_chart(&dom, &ring, &sc.ring_p, h, &map, self.target, &mut sc.tess) {
+        if !chart::tessellate_chart(dom, &ring, &sc.ring_p, h, &map, self.target, &mut sc.tess) {
             chart::fan(sc.ring_p.len(), &mut sc.tess);
         }
         let tess = &sc.tess;

@@ -63,12 +63,14 @@ pub struct Arc {
 
 #[derive(Clone, Copy, Debug)]
 struct Curve {
-    len: f64,
     ch: DVec3,
     h: DVec3,
     mid: DVec3,
     theta: f64,
-    st: f64,
+    /// `cos theta`.
+    ct: f64,
+    /// `L / (2 sin theta)`: the scale of the arc's unit-circle coordinates.
+    scale: f64,
     r0: DVec3,
     r1: DVec3,
 }
@@ -90,7 +92,7 @@ impl Arc {
         if len <= 0.0 || !len.is_finite() {
             return straight;
         }
-        let ch = c / len;
+        let ch = c * (1.0 / len);
         let s0 = (-ch.dot(n0)).clamp(-1.0, 1.0);
         let s1 = ch.dot(n1).clamp(-1.0, 1.0);
         let theta = (0.5 * asin_sum(s0, s1)).clamp(-MAX_THETA_RAD, MAX_THETA_RAD);
@@ -101,18 +103,18 @@ impl Arc {
         if theta.abs() < 1e-9 || hl < 1e-12 {
             return straight;
         }
-        let h = hperp / hl;
+        let h = hperp * (1.0 / hl);
         let (st, ct) = sin_cos(theta);
         let r0 = n0 - (h * ct - ch * st);
         let r1 = n1 - (h * ct + ch * st);
         Arc {
             curve: Some(Curve {
-                len,
                 ch,
                 h,
                 mid,
                 theta,
-                st,
+                ct,
+                scale: 0.5 * len / st,
                 r0,
                 r1,
             }),
@@ -131,19 +133,21 @@ impl Arc {
                 n: lerp_n(n0, n1),
             };
         };
-        let (len, theta, st, ch, h) = (k.len, k.theta, k.st, k.ch, k.h);
+        let (theta, ch, h) = (k.theta, k.ch, k.h);
         let psi = theta * (2.0 * t - 1.0);
-        // cos psi - cos theta = 2 sin a sin c with a = (theta + psi) / 2,
-        // c = (theta - psi) / 2 (no cancellation near the ends), and psi =
-        // a - c: two sincos give the point and the normal.
-        let (sa, ca) = sin_cos((theta + psi) * 0.5);
-        let (sc, cc) = sin_cos((theta - psi) * 0.5);
-        let (sp, cp) = (sa * cc - ca * sc, ca * cc + sa * sc);
-        let x = 0.5 * len * sp / st;
-        let y = len * sa * sc / st;
+        // One sincos gives the point and the normal. `cos psi - cos theta`
+        // cancels near the ends, but only to an absolute error of about
+        // `1e-16 L / sin theta` (far below the f32 output), and the same
+        // arithmetic on both sides of an edge keeps it watertight.
+        let (sp, cp) = sin_cos(psi);
+        let x = k.scale * sp;
+        let y = k.scale * (cp - k.ct);
         let p = k.mid + ch * x + h * y;
         // In-plane arc normal, plus the endpoints' out-of-plane residuals.
-        let n = (h * cp + ch * sp + k.r0 * (1.0 - t) + k.r1 * t).normalize_or(lerp_n(n0, n1));
+        // The fallback only where needed (not evaluated eagerly).
+        let n = (h * cp + ch * sp + k.r0 * (1.0 - t) + k.r1 * t)
+            .try_normalize()
+            .unwrap_or_else(|| lerp_n(n0, n1));
         ArcPoint { p, n }
     }
 }
@@ -227,13 +231,16 @@ pub fn side_arcs(p: &[DVec3; 3], n: &[DVec3; 3]) -> [Arc; 3] {
 /// result).
 #[inline]
 pub fn patch_point_with(arcs: &[Arc; 3], p: &[DVec3; 3], n: &[DVec3; 3], b: [f64; 3]) -> DVec3 {
+    // A corner first: nothing is evaluated there.
+    for k in 0..3 {
+        if b[(k + 1) % 3] + b[(k + 2) % 3] <= 1e-300 {
+            return p[k];
+        }
+    }
     let mut sum = DVec3::ZERO;
     for k in 0..3 {
         let (i, j) = ((k + 1) % 3, (k + 2) % 3);
         let s = b[i] + b[j];
-        if s <= 1e-300 {
-            return p[k];
-        }
         let e = arcs[k].at(b[j] / s);
         sum += arc(e.p, e.n, p[k], n[k], b[k]).p;
     }

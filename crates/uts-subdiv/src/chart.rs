@@ -73,6 +73,9 @@ pub struct Charts {
     pub interior_edge: Vec<bool>,
     /// The chart of each input triangle.
     pub owner: Vec<u32>,
+    /// Each chart's flattening as its growth checked it (None for single
+    /// triangles, or where absent): the tessellation reuses it.
+    pub domains: Vec<Option<Domain>>,
 }
 
 impl Charts {
@@ -98,6 +101,7 @@ impl Charts {
             tris: (0..triangles as u32).collect(),
             interior_edge: vec![false; edges],
             owner: (0..triangles as u32).collect(),
+            domains: Vec::new(),
         }
     }
 }
@@ -175,12 +179,14 @@ pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits
     let mut start: Vec<u32> = Vec::with_capacity(nt / 4 + 2);
     let mut order: Vec<u32> = Vec::with_capacity(nt);
     let mut queue = std::collections::VecDeque::new();
+    let mut domains: Vec<Option<Domain>> = Vec::with_capacity(nt / 4 + 2);
     for seed in 0..nt as u32 {
         if owner[seed as usize] != u32::MAX {
             continue;
         }
         let c = start.len() as u32;
         start.push(order.len() as u32);
+        domains.push(None);
         owner[seed as usize] = c;
         order.push(seed);
         for v in tris[seed as usize] {
@@ -261,7 +267,13 @@ pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits
         // again from later seeds.
         let s0 = start[c as usize] as usize;
         let mut len = order.len() - s0;
-        while len > 1 && Domain::new(prep, &order[s0..s0 + len], &owner, c, target_m).is_none() {
+        // The domain that passes is the one the tessellation sees: the
+        // chart's triangles (and so its borders) do not change after.
+        while len > 1 {
+            if let Some(d) = Domain::new(prep, &order[s0..s0 + len], &owner, c, target_m) {
+                domains[c as usize] = Some(d);
+                break;
+            }
             let keep = len / 2;
             for &t in &order[s0 + keep..s0 + len] {
                 owner[t as usize] = u32::MAX;
@@ -290,6 +302,7 @@ pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits
         tris: order,
         interior_edge,
         owner,
+        domains,
     }
 }
 
@@ -516,6 +529,28 @@ impl Domain {
     /// comes nearest in barycentric terms): its index, clamped
     /// barycentrics, and the least raw barycentric (negative outside).
     pub fn locate(&self, p: DVec2) -> (usize, [f64; 3], f64) {
+        self.locate_near(p, &std::cell::Cell::new(usize::MAX))
+    }
+
+    /// [`Domain::locate`], trying the triangle in `last` first (the one the
+    /// previous query found; consecutive queries are mostly neighbours) and
+    /// storing the answer there. A point on an edge between two triangles
+    /// may get either (their patches agree there); the answer depends only
+    /// on the order of the queries, which is fixed.
+    pub fn locate_near(&self, p: DVec2, last: &std::cell::Cell<usize>) -> (usize, [f64; 3], f64) {
+        let h = last.get();
+        if h < self.q.len() {
+            let (bc, m) = self.bary(h, p);
+            if m >= 0.0 {
+                return (h, bc, m);
+            }
+        }
+        let r = self.locate_search(p);
+        last.set(r.0);
+        r
+    }
+
+    fn locate_search(&self, p: DVec2) -> (usize, [f64; 3], f64) {
         let mut best = (0usize, [1.0, 0.0, 0.0], f64::NEG_INFINITY);
         for &lt in self.grid.at(p) {
             let (bc, m) = self.bary(lt as usize, p);
