@@ -4,7 +4,9 @@
 //!
 //! Memory is bounded by one block (at most `max_block_triangles` of the
 //! header, itself at most 65535) plus 16 bytes per block for checking the
-//! index at the end; a payload is read incrementally, so a lying length
+//! index at the end (for the split transport, §2.3, plus 16 zstd windows
+//! of 1 MiB and one chunk of at most 4 MiB of streams, read and rebuilt
+//! one at a time); a payload is read incrementally, so a lying length
 //! field cannot make the decoder allocate more than the input provides.
 //! Safe for untrusted input: every byte sequence ends in blocks and `None`,
 //! or in one typed [`FormatError`] (after which the iterator ends); it never
@@ -42,8 +44,9 @@ use crate::trailer::{
 enum Source<R: Read> {
     Raw(R),
     Zstd(Box<zstd::stream::read::Decoder<'static, std::io::BufReader<R>>>),
-    /// The raw block stream rebuilt from the split form (§2.3).
-    Split(std::io::Cursor<Vec<u8>>),
+    /// The raw block stream rebuilt chunk by chunk from the split form
+    /// (§2.3).
+    Split(Box<crate::transport_split::SplitReader<R>>),
 }
 
 impl<R: Read> Read for Source<R> {
@@ -54,6 +57,22 @@ impl<R: Read> Read for Source<R> {
             Source::Split(r) => r.read(buf),
         }
     }
+}
+
+/// The typed error of a failed read: a [`FormatError`] carried inside the
+/// `io::Error` (the split transport's reader reports them so) is returned
+/// as it is; anything else is [`FormatError::Io`] at `offset`.
+pub(crate) fn from_io(offset: u64, source: std::io::Error) -> FormatError {
+    if source.get_ref().is_some_and(|e| e.is::<FormatError>()) {
+        if let Some(Ok(e)) = source.into_inner().map(|e| e.downcast::<FormatError>()) {
+            return *e;
+        }
+        return FormatError::Io {
+            offset,
+            source: std::io::Error::other("split transport"),
+        };
+    }
+    FormatError::Io { offset, source }
 }
 
 /// Reads exactly `buf.len()` bytes or reports how many were there.
@@ -76,12 +95,7 @@ pub(crate) fn read_full<R: Read>(
             }
             Ok(n) => got += n,
             Err(e) if e.kind() == ErrorKind::Interrupted => {}
-            Err(source) => {
-                return Err(FormatError::Io {
-                    offset: offset + got as u64,
-                    source,
-                })
-            }
+            Err(source) => return Err(from_io(offset + got as u64, source)),
         }
     }
     Ok(())
@@ -104,7 +118,7 @@ pub(crate) fn read_payload_into<R: Read>(
         .by_ref()
         .take(len as u64)
         .read_to_end(buf)
-        .map_err(|source| FormatError::Io { offset, source })?;
+        .map_err(|source| from_io(offset, source))?;
     if got < len as usize {
         return Err(FormatError::Truncated {
             offset,
@@ -196,7 +210,7 @@ impl<R: Read> BlockReader<R> {
                 })?,
             )),
             Transport::ZstdSplit => {
-                Source::Split(std::io::Cursor::new(crate::transport_split::decompress(r)?))
+                Source::Split(Box::new(crate::transport_split::SplitReader::new(r)?))
             }
         };
         Ok(BlockReader {
@@ -403,7 +417,7 @@ impl<R: Read> BlockReader<R> {
                     count: 1,
                 })
             }
-            Err(source) => return Err(FormatError::Io { offset: at, source }),
+            Err(source) => return Err(from_io(at, source)),
         }
         self.offset = at;
         self.totals = Some(totals);

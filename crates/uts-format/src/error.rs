@@ -96,6 +96,21 @@ pub enum FormatError {
         /// How many extra bytes (at least).
         count: u64,
     },
+    /// A chunk of the split transport (format-spec §2.3) is inconsistent
+    /// or exceeds a bound.
+    #[error("split transport chunk {chunk} at byte {offset} (of the file), {stream}: {found}, expected {expected}")]
+    SplitChunk {
+        /// Chunk index, from 0.
+        chunk: u64,
+        /// File offset of the chunk's tag.
+        offset: u64,
+        /// The stream or field concerned.
+        stream: &'static str,
+        /// What the chunk holds.
+        found: String,
+        /// What the spec allows.
+        expected: String,
+    },
     /// Random access was requested on a file that cannot provide it.
     #[error("random access is not possible: {0}")]
     NoRandomAccess(&'static str),
@@ -125,7 +140,8 @@ impl FormatError {
             | FormatError::Checksum { offset, .. }
             | FormatError::BadField { offset, .. }
             | FormatError::BadTag { offset, .. }
-            | FormatError::TrailingBytes { offset, .. } => Some(*offset),
+            | FormatError::TrailingBytes { offset, .. }
+            | FormatError::SplitChunk { offset, .. } => Some(*offset),
             FormatError::BadMagic { .. } | FormatError::UnsupportedVersion { .. } => Some(0),
             _ => None,
         }

@@ -724,6 +724,7 @@ mod tests {
 
     fn header(n_vertex: u32, offset_bits: u32) -> Header {
         Header {
+            version: 1,
             profile: Profile::Paper,
             transport: Transport::Raw,
             lattice: Lattice {

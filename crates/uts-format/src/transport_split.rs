@@ -40,8 +40,22 @@ use crate::profile_compact2::{
 
 /// Format constant: streams of the split form.
 pub const STREAMS: usize = 16;
-/// Format constant: bytes of the table of the streams' frame lengths.
-pub const LENGTHS_BYTES: usize = 8 * STREAMS;
+/// Format constant: the most decompressed bytes of one chunk (the sum of
+/// its 16 stream sizes); a decoder refuses a chunk declaring more before
+/// it reads or allocates anything for it.
+pub const MAX_CHUNK_BYTES: usize = 1 << 22;
+/// Format constant: a piece of a stream of `size` bytes has at most
+/// `2 size + MAX_PIECE_OVERHEAD` bytes.
+pub const MAX_PIECE_OVERHEAD: u64 = 64;
+/// Format constant: the zstd window (log2 bytes) of every stream; a
+/// decoder refuses frames that declare a larger one.
+pub const WINDOW_LOG: u32 = 20;
+/// Encoder choice: a chunk is closed once its streams hold this many bytes.
+pub const CHUNK_TARGET_BYTES: usize = 1 << 20;
+/// The tag of a chunk.
+const TAG_CHUNK: u8 = 1;
+/// The tag of the last chunk (its pieces end the zstd frames).
+const TAG_LAST: u8 = 2;
 
 const RECORDS: usize = 0;
 const OPS: usize = 1;
@@ -248,14 +262,48 @@ fn split_payload(h: &[u8], payload: &[u8], ctx: &mut usize) -> Option<Streams> {
     Some(t)
 }
 
-/// The streams of a raw block stream (everything after the file header)
-/// of profile 2. Any record it cannot split stays as it is in `records`,
-/// so [`join`] of the result is `raw` for every input.
-pub fn split(raw: &[u8]) -> Vec<Vec<u8>> {
-    let mut s: Streams = Default::default();
+/// One chunk of the split form: `count` whole block records (then, in
+/// `records`, verbatim raw bytes) as 16 streams.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Chunk {
+    /// Block records split in this chunk.
+    pub count: u32,
+    /// The chunk's part of each stream, [`STREAMS`] of them.
+    pub streams: Vec<Vec<u8>>,
+}
+
+impl Chunk {
+    fn new(count: u32, s: Streams) -> Chunk {
+        Chunk {
+            count,
+            streams: s.into_iter().collect(),
+        }
+    }
+
+    /// Decompressed bytes of the chunk (the sum of its streams' sizes).
+    pub fn size(&self) -> usize {
+        self.streams.iter().map(Vec::len).sum()
+    }
+}
+
+fn streams_len(s: &Streams) -> usize {
+    s.iter().map(Vec::len).sum()
+}
+
+/// The chunks of a raw block stream (everything after the file header)
+/// of profile 2: whole block records, a chunk closed once its streams
+/// hold `target_bytes` (clamped to 1..=[`MAX_CHUNK_BYTES`]) and never
+/// above [`MAX_CHUNK_BYTES`]; the bytes after the last record (end record,
+/// footer, or anything unparseable) verbatim in `records`, at most
+/// `target_bytes` per chunk. Any record it cannot split stays as it is in
+/// `records`, so [`join`] of the result is `raw` for every input.
+pub fn split(raw: &[u8], target_bytes: usize) -> Vec<Chunk> {
+    let target = target_bytes.clamp(1, MAX_CHUNK_BYTES);
+    let mut chunks = Vec::new();
+    let mut cur: Streams = Default::default();
+    let (mut count, mut size) = (0u32, 0usize);
     let mut ctx = 0usize;
     let mut at = 0usize;
-    let mut records = 0u64;
     while at < raw.len() {
         let rest = &raw[at..];
         if rest[0] != TAG_BLOCK || rest.len() < BLOCK_HEADER_BYTES {
@@ -267,107 +315,459 @@ pub fn split(raw: &[u8]) -> Vec<Vec<u8>> {
             break;
         }
         let payload = &rest[BLOCK_HEADER_BYTES..BLOCK_HEADER_BYTES + n];
-        s[RECORDS].extend_from_slice(h);
+        let mut rec: Streams = Default::default();
+        rec[RECORDS].extend_from_slice(h);
+        let mut c = ctx;
         if h[1] & 3 != 0 {
-            if let Some(t) = split_payload(h, payload, &mut ctx) {
-                s[RECORDS].push(FLAG_SPLIT);
-                for (a, b) in s.iter_mut().zip(t) {
-                    a.extend_from_slice(&b);
+            match split_payload(h, payload, &mut c) {
+                Some(t) if streams_len(&t) + BLOCK_HEADER_BYTES < MAX_CHUNK_BYTES => {
+                    rec[RECORDS].push(FLAG_SPLIT);
+                    for (a, b) in rec.iter_mut().zip(t) {
+                        a.extend_from_slice(&b);
+                    }
                 }
-            } else {
-                s[RECORDS].push(FLAG_RAW);
-                s[RECORDS].extend_from_slice(payload);
+                _ => {
+                    c = ctx;
+                    rec[RECORDS].push(FLAG_RAW);
+                    rec[RECORDS].extend_from_slice(payload);
+                }
             }
         } else {
-            s[RECORDS].extend_from_slice(payload);
+            rec[RECORDS].extend_from_slice(payload);
         }
+        let len = streams_len(&rec);
+        if len > MAX_CHUNK_BYTES {
+            // Too large for one chunk even raw: verbatim from here.
+            break;
+        }
+        if size + len > MAX_CHUNK_BYTES {
+            chunks.push(Chunk::new(count, std::mem::take(&mut cur)));
+            (count, size) = (0, 0);
+        }
+        for (a, b) in cur.iter_mut().zip(rec) {
+            a.extend_from_slice(&b);
+        }
+        ctx = c;
+        count += 1;
+        size += len;
         at += BLOCK_HEADER_BYTES + n;
-        records += 1;
+        if size >= target {
+            chunks.push(Chunk::new(count, std::mem::take(&mut cur)));
+            (count, size) = (0, 0);
+        }
     }
-    s[RECORDS].extend_from_slice(&raw[at..]);
-    s[RECORDS].splice(0..0, records.to_le_bytes());
-    s.into_iter().collect()
+    let mut rest = &raw[at..];
+    while !rest.is_empty() {
+        let m = rest.len().min(target - size);
+        cur[RECORDS].extend_from_slice(&rest[..m]);
+        rest = &rest[m..];
+        size += m;
+        if size >= target {
+            chunks.push(Chunk::new(count, std::mem::take(&mut cur)));
+            (count, size) = (0, 0);
+        }
+    }
+    if size > 0 || count > 0 || chunks.is_empty() {
+        chunks.push(Chunk::new(count, cur));
+    }
+    chunks
 }
 
-/// The transport-2 bytes after the header: the table of frame lengths
-/// (`u64` each), every stream of [`split`] as one zstd frame at `level`
-/// (with its content checksum), then the CRC-32 of the table and the
-/// frames (zstd ignores some frame-header bits, which the CRC covers).
+fn put_varint(out: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        out.push(v as u8 | 0x80);
+        v >>= 7;
+    }
+    out.push(v as u8);
+}
+
+/// The largest piece a chunk may declare for a stream of `size` bytes.
+pub fn max_piece_bytes(size: u64) -> u64 {
+    2 * size + MAX_PIECE_OVERHEAD
+}
+
+/// The transport-2 bytes after the header: the chunks of [`split`] (at
+/// [`CHUNK_TARGET_BYTES`]), each stream compressed by one zstd context
+/// at `level` (window 2^[`WINDOW_LOG`], content checksum) that is flushed
+/// at every chunk's end and ends its frame with the last chunk.
 pub fn compress(raw: &[u8], level: i32) -> std::io::Result<Vec<u8>> {
-    let frames = split(raw)
-        .iter()
-        .map(|x| {
-            let mut z = zstd::stream::write::Encoder::new(Vec::new(), level)?;
-            z.include_checksum(true)?;
-            std::io::Write::write_all(&mut z, x)?;
-            z.finish()
-        })
-        .collect::<std::io::Result<Vec<Vec<u8>>>>()?;
+    compress_chunks(&split(raw, CHUNK_TARGET_BYTES), level)
+}
+
+/// [`compress`] of given chunks (non-empty; each of at most
+/// [`MAX_CHUNK_BYTES`]).
+pub fn compress_chunks(chunks: &[Chunk], level: i32) -> std::io::Result<Vec<u8>> {
+    use std::io::Write;
+    let last = chunks.len().saturating_sub(1);
+    let mut pieces = vec![vec![Vec::new(); STREAMS]; chunks.len()];
+    // One context at a time: the streams are independent.
+    for k in 0..STREAMS {
+        let mut z = zstd::stream::write::Encoder::new(Vec::new(), level)?;
+        z.include_checksum(true)?;
+        z.window_log(WINDOW_LOG)?;
+        for (i, c) in chunks.iter().enumerate() {
+            z.write_all(&c.streams[k])?;
+            if i < last {
+                z.flush()?;
+                pieces[i][k] = std::mem::take(z.get_mut());
+            }
+        }
+        pieces[last][k] = z.finish()?;
+    }
     let mut out = Vec::new();
-    for f in &frames {
-        out.extend_from_slice(&(f.len() as u64).to_le_bytes());
+    for (i, (c, p)) in chunks.iter().zip(&pieces).enumerate() {
+        let start = out.len();
+        out.push(if i == last { TAG_LAST } else { TAG_CHUNK });
+        put_varint(&mut out, c.count as u64);
+        for s in &c.streams {
+            put_varint(&mut out, s.len() as u64);
+        }
+        for (s, x) in c.streams.iter().zip(p) {
+            if c.size() > MAX_CHUNK_BYTES || x.len() as u64 > max_piece_bytes(s.len() as u64) {
+                return Err(std::io::Error::other(format!(
+                    "split chunk {i} exceeds the bounds of format-spec §2.3"
+                )));
+            }
+            put_varint(&mut out, x.len() as u64);
+        }
+        for x in p {
+            out.extend_from_slice(x);
+        }
+        let crc = crate::checksum::crc32(&out[start..]);
+        out.extend_from_slice(&crc.to_le_bytes());
     }
-    for f in &frames {
-        out.extend_from_slice(f);
-    }
-    let c = crate::checksum::crc32(&out);
-    out.extend_from_slice(&c.to_le_bytes());
     Ok(out)
 }
 
 /// Reads the transport-2 bytes after the header from `r` (to its end) and
-/// returns the raw block stream.
-pub fn decompress<R: std::io::Read>(mut r: R) -> Result<Vec<u8>, FormatError> {
-    use std::io::Read;
-    let base = crate::header::HEADER_BYTES as u64;
-    let mut table = [0u8; LENGTHS_BYTES];
-    crate::decoder::read_full(&mut r, &mut table, base, "split stream lengths")?;
-    let mut crc = crate::checksum::Crc32::new();
-    crc.update(&table);
-    let mut offset = base + LENGTHS_BYTES as u64;
-    let mut streams: Vec<Vec<u8>> = Vec::with_capacity(STREAMS);
-    for k in 0..STREAMS {
-        let len = u64::from_le_bytes(table[8 * k..8 * k + 8].try_into().expect("8 bytes"));
-        let mut frame = Vec::new();
+/// returns the raw block stream (for tools and tests; [`SplitReader`]
+/// reads it with bounded memory).
+pub fn decompress<R: std::io::Read>(r: R) -> Result<Vec<u8>, FormatError> {
+    let mut s = SplitReader::new(r)?;
+    let mut raw = Vec::new();
+    while s.next_chunk()? {
+        raw.extend_from_slice(&s.raw);
+    }
+    Ok(raw)
+}
+
+/// The streaming reader of transport 2: reads one chunk at a time from
+/// `r` and yields the raw block stream through [`std::io::Read`] (errors
+/// are [`FormatError`]s inside the `io::Error`). Memory: 16 zstd windows
+/// of 2^[`WINDOW_LOG`] bytes plus one chunk (its pieces, streams and
+/// rebuilt raw bytes), whatever the file's size.
+pub struct SplitReader<R: std::io::Read> {
+    r: R,
+    /// File offset of the next byte of `r`.
+    offset: u64,
+    /// Index of the next chunk.
+    chunk: u64,
+    dec: Vec<zstd::stream::raw::Decoder<'static>>,
+    pieces: Vec<u8>,
+    streams: Vec<Vec<u8>>,
+    raw: Vec<u8>,
+    pos: usize,
+    /// Raw offset of the next chunk's first byte.
+    raw_offset: u64,
+    ctx: usize,
+    /// The last chunk was read (or an error occurred).
+    done: bool,
+}
+
+fn chunk_error(
+    chunk: u64,
+    offset: u64,
+    stream: &'static str,
+    found: impl ToString,
+    expected: impl ToString,
+) -> FormatError {
+    FormatError::SplitChunk {
+        chunk,
+        offset,
+        stream,
+        found: found.to_string(),
+        expected: expected.to_string(),
+    }
+}
+
+/// Decompresses `piece` into exactly `out.len()` bytes; returns whether
+/// the frame ended.
+fn inflate(
+    d: &mut zstd::stream::raw::Decoder<'static>,
+    piece: &[u8],
+    out: &mut [u8],
+) -> Result<bool, String> {
+    use zstd::stream::raw::{InBuffer, Operation, OutBuffer};
+    if piece.is_empty() {
+        // No call: zstd counts calls without progress and fails after a
+        // few (a stream can be empty in many chunks in a row).
+        return if out.is_empty() {
+            Ok(false)
+        } else {
+            Err("0 bytes".into())
+        };
+    }
+    let mut input = InBuffer::around(piece);
+    let mut produced = 0usize;
+    let mut ended;
+    loop {
+        let before = (input.pos(), produced);
+        if produced < out.len() {
+            let mut o = OutBuffer::around(&mut out[produced..]);
+            ended = d.run(&mut input, &mut o).map_err(|e| e.to_string())? == 0;
+            produced += o.pos();
+        } else {
+            let mut one = [0u8; 1];
+            let mut o = OutBuffer::around(&mut one[..]);
+            ended = d.run(&mut input, &mut o).map_err(|e| e.to_string())? == 0;
+            if o.pos() > 0 {
+                return Err(format!("more than {} bytes", out.len()));
+            }
+        }
+        if (input.pos(), produced) == before || (ended && input.pos() == piece.len()) {
+            break;
+        }
+        if ended {
+            return Err("bytes after the end of the zstd frame".into());
+        }
+    }
+    if input.pos() < piece.len() {
+        return Err(format!("{} piece bytes left", piece.len() - input.pos()));
+    }
+    if produced < out.len() {
+        return Err(format!("{produced} bytes"));
+    }
+    Ok(ended)
+}
+
+impl<R: std::io::Read> SplitReader<R> {
+    /// A reader of the transport-2 bytes that follow the header.
+    pub fn new(r: R) -> Result<SplitReader<R>, FormatError> {
+        let offset = crate::header::HEADER_BYTES as u64;
         let io = |source| FormatError::Io { offset, source };
-        (&mut r).take(len).read_to_end(&mut frame).map_err(io)?;
-        if (frame.len() as u64) < len {
+        let dec = (0..STREAMS)
+            .map(|_| {
+                let mut d = zstd::stream::raw::Decoder::new()?;
+                d.set_parameter(zstd::zstd_safe::DParameter::WindowLogMax(WINDOW_LOG))?;
+                Ok(d)
+            })
+            .collect::<std::io::Result<Vec<_>>>()
+            .map_err(io)?;
+        Ok(SplitReader {
+            r,
+            offset,
+            chunk: 0,
+            dec,
+            pieces: Vec::new(),
+            streams: vec![Vec::new(); STREAMS],
+            raw: Vec::new(),
+            pos: 0,
+            raw_offset: offset,
+            ctx: 0,
+            done: false,
+        })
+    }
+
+    fn byte(
+        &mut self,
+        crc: &mut crate::checksum::Crc32,
+        what: &'static str,
+    ) -> Result<u8, FormatError> {
+        let mut b = [0u8; 1];
+        crate::decoder::read_full(&mut self.r, &mut b, self.offset, what)?;
+        self.offset += 1;
+        crc.update(&b);
+        Ok(b[0])
+    }
+
+    fn varint(
+        &mut self,
+        crc: &mut crate::checksum::Crc32,
+        start: u64,
+        what: &'static str,
+    ) -> Result<u64, FormatError> {
+        let mut v = 0u64;
+        for i in 0..5 {
+            let b = self.byte(crc, what)?;
+            v |= ((b & 0x7f) as u64) << (7 * i);
+            if b & 0x80 == 0 {
+                if v >> 32 != 0 {
+                    break;
+                }
+                return Ok(v);
+            }
+        }
+        Err(chunk_error(
+            self.chunk,
+            start,
+            what,
+            "a longer varint",
+            "a varint below 2^32 (at most 5 bytes)",
+        ))
+    }
+
+    /// Reads, checks and joins the next chunk into `self.raw`; `false`
+    /// after the last one.
+    fn next_chunk(&mut self) -> Result<bool, FormatError> {
+        use std::io::Read;
+        if self.done {
+            return Ok(false);
+        }
+        self.done = true;
+        let start = self.offset;
+        let k_chunk = self.chunk;
+        let mut crc = crate::checksum::Crc32::new();
+        let tag = self.byte(&mut crc, "split chunk tag")?;
+        if tag != TAG_CHUNK && tag != TAG_LAST {
+            return Err(chunk_error(
+                k_chunk,
+                start,
+                "tag",
+                tag,
+                "1 (a chunk) or 2 (the last chunk)",
+            ));
+        }
+        let count = self.varint(&mut crc, start, "split chunk count")?;
+        let mut sizes = [0u64; STREAMS];
+        let mut lengths = [0u64; STREAMS];
+        for s in sizes.iter_mut() {
+            *s = self.varint(&mut crc, start, "split chunk size")?;
+        }
+        let total: u64 = sizes.iter().sum();
+        if total > MAX_CHUNK_BYTES as u64 {
+            return Err(chunk_error(
+                k_chunk,
+                start,
+                "all streams",
+                format!("{total} decompressed bytes"),
+                format!("at most {MAX_CHUNK_BYTES} (MAX_CHUNK_BYTES)"),
+            ));
+        }
+        for k in 0..STREAMS {
+            lengths[k] = self.varint(&mut crc, start, "split chunk length")?;
+            if lengths[k] > max_piece_bytes(sizes[k]) {
+                return Err(chunk_error(
+                    k_chunk,
+                    start,
+                    NAMES[k],
+                    format!("a piece of {} bytes", lengths[k]),
+                    format!("at most 2 x {} + {MAX_PIECE_OVERHEAD} bytes", sizes[k]),
+                ));
+            }
+        }
+        // Bounded by the checks above: at most 2 MAX_CHUNK_BYTES + 16 x 64.
+        let piece_bytes: u64 = lengths.iter().sum();
+        self.pieces.clear();
+        let at = self.offset;
+        let got = (&mut self.r)
+            .take(piece_bytes)
+            .read_to_end(&mut self.pieces)
+            .map_err(|source| crate::decoder::from_io(at, source))?;
+        if (got as u64) < piece_bytes {
             return Err(FormatError::Truncated {
-                offset,
-                what: NAMES[k],
-                needed: len,
-                got: frame.len() as u64,
+                offset: at,
+                what: "split chunk pieces",
+                needed: piece_bytes,
+                got: got as u64,
             });
         }
-        crc.update(&frame);
-        let mut x = Vec::new();
-        zstd::stream::read::Decoder::new(&frame[..])
-            .and_then(|mut z| z.read_to_end(&mut x))
-            .map_err(io)?;
-        streams.push(x);
-        offset += len;
+        self.offset += piece_bytes;
+        crc.update(&self.pieces);
+        let mut stored = [0u8; 4];
+        crate::decoder::read_full(&mut self.r, &mut stored, self.offset, "split chunk CRC")?;
+        self.offset += 4;
+        let (stored, computed) = (u32::from_le_bytes(stored), crc.finish());
+        if stored != computed {
+            return Err(FormatError::Checksum {
+                what: "split transport chunk",
+                block: None,
+                offset: start,
+                stored,
+                computed,
+            });
+        }
+        let last = tag == TAG_LAST;
+        let mut p = 0usize;
+        for k in 0..STREAMS {
+            let piece = &self.pieces[p..p + lengths[k] as usize];
+            p += lengths[k] as usize;
+            let s = &mut self.streams[k];
+            s.clear();
+            s.resize(sizes[k] as usize, 0);
+            let ended = inflate(&mut self.dec[k], piece, s).map_err(|found| {
+                chunk_error(
+                    k_chunk,
+                    start,
+                    NAMES[k],
+                    found,
+                    format!("a zstd piece of {} bytes", sizes[k]),
+                )
+            })?;
+            if ended != last {
+                return Err(chunk_error(
+                    k_chunk,
+                    start,
+                    NAMES[k],
+                    if ended {
+                        "the end of the zstd frame"
+                    } else {
+                        "an unfinished zstd frame"
+                    },
+                    if last {
+                        "the frame's end in the last chunk"
+                    } else {
+                        "the frame's end in the last chunk only"
+                    },
+                ));
+            }
+        }
+        if count > u32::MAX as u64 {
+            return Err(chunk_error(k_chunk, start, "count", count, "below 2^32"));
+        }
+        self.raw.clear();
+        self.pos = 0;
+        join_chunk(
+            count as u32,
+            &self.streams,
+            self.raw_offset,
+            &mut self.ctx,
+            &mut self.raw,
+        )?;
+        self.raw_offset += self.raw.len() as u64;
+        self.chunk += 1;
+        if last {
+            let mut extra = [0u8; 1];
+            let at = self.offset;
+            if self
+                .r
+                .read(&mut extra)
+                .map_err(|source| crate::decoder::from_io(at, source))?
+                != 0
+            {
+                return Err(FormatError::TrailingBytes {
+                    offset: at,
+                    count: 1,
+                });
+            }
+        } else {
+            self.done = false;
+        }
+        Ok(true)
     }
-    let mut stored = [0u8; 4];
-    crate::decoder::read_full(&mut r, &mut stored, offset, "split transport CRC")?;
-    let (stored, computed) = (u32::from_le_bytes(stored), crc.finish());
-    if stored != computed {
-        return Err(FormatError::Checksum {
-            what: "split transport",
-            block: None,
-            offset,
-            stored,
-            computed,
-        });
+}
+
+impl<R: std::io::Read> std::io::Read for SplitReader<R> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        while self.pos == self.raw.len() {
+            if !self.next_chunk().map_err(std::io::Error::other)? {
+                return Ok(0);
+            }
+        }
+        let n = buf.len().min(self.raw.len() - self.pos);
+        buf[..n].copy_from_slice(&self.raw[self.pos..self.pos + n]);
+        self.pos += n;
+        Ok(n)
     }
-    offset += 4;
-    let mut extra = [0u8; 1];
-    if r.read(&mut extra)
-        .map_err(|source| FormatError::Io { offset, source })?
-        != 0
-    {
-        return Err(FormatError::TrailingBytes { offset, count: 1 });
-    }
-    join(&streams, base)
 }
 
 /// Reads the streams of a split form (error offsets: the raw-equivalent
@@ -615,10 +1015,17 @@ fn join_payload(h: &[u8], n: usize, c: &mut Cursors, offset: u64) -> Result<Vec<
     Ok(bytes)
 }
 
-/// The raw block stream of the streams of [`split`] (its inverse); any
-/// inconsistency is a typed error. `base` is the raw offset of the first
-/// byte (the header's length), for error offsets.
-pub fn join(streams: &[Vec<u8>], base: u64) -> Result<Vec<u8>, FormatError> {
+/// Appends the raw bytes of one chunk (`count` records, then the rest of
+/// `records` verbatim) to `raw`; the pair context `*ctx` carries over
+/// from the chunk before. `base` is the raw offset of the chunk's first
+/// byte, for error offsets. Every stream must be read to its end.
+pub fn join_chunk(
+    count: u32,
+    streams: &[Vec<u8>],
+    base: u64,
+    ctx: &mut usize,
+    raw: &mut Vec<u8>,
+) -> Result<(), FormatError> {
     if streams.len() != STREAMS {
         return Err(bad(base, "streams", streams.len(), &format!("{STREAMS}")));
     }
@@ -629,14 +1036,15 @@ pub fn join(streams: &[Vec<u8>], base: u64) -> Result<Vec<u8>, FormatError> {
     let mut c = Cursors {
         s,
         at: [0; STREAMS],
-        ctx: 0,
+        ctx: *ctx,
     };
-    let mut raw = Vec::new();
-    let count = c.take(RECORDS, 8, base)?;
-    let count = u64::from_le_bytes(count.try_into().expect("8 bytes"));
+    let first = raw.len();
     for _ in 0..count {
-        let offset = base + raw.len() as u64;
+        let offset = base + (raw.len() - first) as u64;
         let h = c.take(RECORDS, BLOCK_HEADER_BYTES, offset)?;
+        if h[0] != TAG_BLOCK {
+            return Err(bad(offset, "tag", h[0], "0x42 'B' (a block record)"));
+        }
         let n = u32::from_le_bytes(h[4..8].try_into().expect("4 bytes")) as usize;
         raw.extend_from_slice(h);
         if h[1] & 3 != 0 {
@@ -657,12 +1065,31 @@ pub fn join(streams: &[Vec<u8>], base: u64) -> Result<Vec<u8>, FormatError> {
     for k in 1..STREAMS {
         if c.at[k] != c.s[k].len() {
             return Err(bad(
-                base + raw.len() as u64,
+                base + (raw.len() - first) as u64,
                 NAMES[k],
                 format!("{} bytes left", c.s[k].len() - c.at[k]),
-                "every stream read to its end",
+                "every stream of the chunk read to its end",
             ));
         }
+    }
+    *ctx = c.ctx;
+    Ok(())
+}
+
+/// The raw block stream of the chunks of [`split`] (its inverse); any
+/// inconsistency is a typed error. `base` is the raw offset of the first
+/// byte (the header's length), for error offsets.
+pub fn join(chunks: &[Chunk], base: u64) -> Result<Vec<u8>, FormatError> {
+    let mut raw = Vec::new();
+    let mut ctx = 0;
+    for c in chunks {
+        join_chunk(
+            c.count,
+            &c.streams,
+            base + raw.len() as u64,
+            &mut ctx,
+            &mut raw,
+        )?;
     }
     Ok(raw)
 }
@@ -693,12 +1120,13 @@ mod tests {
             (spike, 0.0142, 4096),
         ] {
             let raw = raw_stream(&m, lmax, block);
-            let streams = split(&raw);
-            assert_eq!(join(&streams, 128).unwrap(), raw);
+            let chunks = split(&raw, CHUNK_TARGET_BYTES);
+            assert_eq!(chunks.len(), 1);
+            assert_eq!(join(&chunks, 128).unwrap(), raw);
             // Every traversal payload went into the field streams: the
             // records stream is the raw stream less those payloads, plus
             // one flag byte per traversal block (and its short widths in
-            // the version-3 code) and the record count.
+            // the version-3 code).
             let (mut at, mut moved, mut traversals) = (0, 0, 0);
             while raw[at] == TAG_BLOCK {
                 let n = u32::from_le_bytes(raw[at + 4..at + 8].try_into().unwrap()) as usize;
@@ -710,10 +1138,130 @@ mod tests {
                 at += BLOCK_HEADER_BYTES + n;
             }
             assert!(traversals > 0);
-            assert_eq!(streams[RECORDS].len(), raw.len() - moved + traversals + 8);
+            assert_eq!(
+                chunks[0].streams[RECORDS].len(),
+                raw.len() - moved + traversals
+            );
             let z = compress(&raw, 3).unwrap();
             assert_eq!(decompress(&z[..]).unwrap(), raw);
             assert!(decompress(&z[..z.len() - 1]).is_err());
+        }
+    }
+
+    /// Chunks hold whole records, respect the target (a chunk closes at
+    /// the first record that reaches it), and the chunked form decodes to
+    /// the raw stream however small the chunks.
+    #[test]
+    fn several_chunks_roundtrip_with_whole_records() {
+        let raw = raw_stream(&procedural::icosphere(4), 0.03, 300);
+        let whole = compress(&raw, 3).unwrap();
+        for target in [1, 100, 700, 3000] {
+            let chunks = split(&raw, target);
+            assert!(chunks.len() > 3, "target {target}: {} chunks", chunks.len());
+            let records: u32 = chunks.iter().map(|c| c.count).sum();
+            let mut at = 0;
+            let mut n = 0;
+            while raw[at] == TAG_BLOCK {
+                at += BLOCK_HEADER_BYTES
+                    + u32::from_le_bytes(raw[at + 4..at + 8].try_into().unwrap()) as usize;
+                n += 1;
+            }
+            assert_eq!(records, n);
+            for c in &chunks[..chunks.len() - 1] {
+                assert!(c.size() >= target.min(MAX_CHUNK_BYTES));
+            }
+            assert_eq!(join(&chunks, 128).unwrap(), raw);
+            let z = compress_chunks(&chunks, 3).unwrap();
+            assert_eq!(decompress(&z[..]).unwrap(), raw);
+            if target == 1 {
+                // Per record, the flushed contexts cost little over one chunk.
+                assert!(z.len() > whole.len());
+            }
+        }
+    }
+
+    /// A chunk declaring more than MAX_CHUNK_BYTES is refused from its
+    /// header alone: the error comes with no piece byte present, so the
+    /// decoder never read or allocated for it.
+    #[test]
+    fn oversized_chunk_is_refused_before_reading_it() {
+        let mut z = vec![TAG_LAST, 0];
+        put_varint(&mut z, MAX_CHUNK_BYTES as u64 + 1);
+        z.extend_from_slice(&[0; STREAMS - 1]);
+        match decompress(&z[..]) {
+            Err(FormatError::SplitChunk {
+                chunk: 0,
+                stream: "all streams",
+                ref expected,
+                ..
+            }) => assert!(expected.contains(&MAX_CHUNK_BYTES.to_string())),
+            other => panic!("{other:?}"),
+        }
+        // A piece longer than its size allows, likewise.
+        let mut z = vec![TAG_LAST, 0];
+        z.extend_from_slice(&[0; STREAMS]);
+        put_varint(&mut z, 1 << 30);
+        match decompress(&z[..]) {
+            Err(FormatError::SplitChunk {
+                stream: "split stream records",
+                ..
+            }) => {}
+            other => panic!("{other:?}"),
+        }
+        // Within the bounds, a piece that decompresses to more than its
+        // declared size is a typed error naming the stream.
+        let raw = raw_stream(&procedural::icosphere(2), 0.1, 60);
+        let mut chunks = split(&raw, CHUNK_TARGET_BYTES);
+        chunks[0].streams[OPS].push(0);
+        let mut z = compress_chunks(&chunks, 3).unwrap();
+        // Declare one op byte less: rewrite the size varint of `ops`.
+        let mut at = 2;
+        while z[at] & 0x80 != 0 {
+            at += 1;
+        }
+        at += 1;
+        let mut v = 0u64;
+        let mut sh = 0;
+        let start = at;
+        loop {
+            v |= ((z[at] & 0x7f) as u64) << sh;
+            sh += 7;
+            at += 1;
+            if z[at - 1] & 0x80 == 0 {
+                break;
+            }
+        }
+        let mut new = Vec::new();
+        put_varint(&mut new, v - 1);
+        if new.len() == at - start {
+            z[start..at].copy_from_slice(&new);
+            // Fix the chunk CRC so the size check is what fails.
+            let end = z.len() - 4;
+            let crc = crate::checksum::crc32(&z[..end]);
+            z[end..].copy_from_slice(&crc.to_le_bytes());
+            match decompress(&z[..]) {
+                Err(FormatError::SplitChunk {
+                    stream: "split stream ops",
+                    ref found,
+                    ..
+                }) => assert!(found.contains("more than"), "{found}"),
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn every_prefix_and_bit_flip_of_a_chunked_form_is_a_typed_error() {
+        let raw = raw_stream(&procedural::icosphere(2), 0.1, 60);
+        let z = compress_chunks(&split(&raw, 200), 19).unwrap();
+        assert_eq!(decompress(&z[..]).unwrap(), raw);
+        for n in 0..z.len() {
+            assert!(decompress(&z[..n]).is_err(), "prefix {n}");
+        }
+        for bit in 0..z.len() * 8 {
+            let mut c = z.clone();
+            c[bit / 8] ^= 1 << (bit % 8);
+            assert!(decompress(&c[..]).is_err(), "bit {bit}");
         }
     }
 
@@ -727,32 +1275,45 @@ mod tests {
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(300))]
 
-        /// Any bytes, split, join back to themselves; any bytes as a
-        /// stream (all in one stream, or spread over all) end in a raw
-        /// stream or a typed error.
+        /// Any bytes, split at any target, join back to themselves and
+        /// roundtrip through the compressed form; any bytes as a stream
+        /// (all in one stream, or spread over all) end in a raw stream or
+        /// a typed error.
         #[test]
-        fn arbitrary_streams_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), k in 0usize..STREAMS) {
-            let streams = split(&bytes);
-            prop_assert_eq!(join(&streams, 128).unwrap(), bytes.clone());
+        fn arbitrary_streams_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..400), k in 0usize..STREAMS, target in 1usize..500) {
+            let chunks = split(&bytes, target);
+            prop_assert_eq!(join(&chunks, 128).unwrap(), bytes.clone());
+            let z = compress_chunks(&chunks, 1).unwrap();
+            prop_assert_eq!(decompress(&z[..]).unwrap(), bytes.clone());
             let mut one = vec![Vec::new(); STREAMS];
             one[k] = bytes.clone();
-            let _ = join(&one, 128);
+            let _ = join(&[Chunk { count: 3, streams: one }], 128);
             let spread: Vec<Vec<u8>> = (0..STREAMS).map(|j| bytes.iter().skip(j).step_by(STREAMS).copied().collect()).collect();
-            let _ = join(&spread, 128);
+            let _ = join(&[Chunk { count: 1, streams: spread }], 128);
+            let _ = decompress(&bytes[..]);
+        }
+
+        /// Several chunks of a real stream roundtrip at any target.
+        #[test]
+        fn chunked_roundtrip(target in 1usize..5000, block in 20u32..400) {
+            let raw = raw_stream(&procedural::icosphere(3), 0.06, block);
+            let chunks = split(&raw, target);
+            let z = compress_chunks(&chunks, 1).unwrap();
+            prop_assert_eq!(decompress(&z[..]).unwrap(), raw);
         }
 
         /// Flipping bits of valid streams never panics.
         #[test]
         fn flipped_streams_never_panic(flips in proptest::collection::vec((0usize..STREAMS, any::<usize>()), 1..4)) {
             let raw = raw_stream(&procedural::icosphere(2), 0.1, 60);
-            let mut streams = split(&raw);
+            let mut chunks = split(&raw, CHUNK_TARGET_BYTES);
             for (k, f) in flips {
-                let n = streams[k].len() * 8;
+                let n = chunks[0].streams[k].len() * 8;
                 if n > 0 {
-                    streams[k][(f % n) / 8] ^= 1 << (f % 8);
+                    chunks[0].streams[k][(f % n) / 8] ^= 1 << (f % 8);
                 }
             }
-            let _ = join(&streams, 128);
+            let _ = join(&chunks, 128);
         }
     }
 }
