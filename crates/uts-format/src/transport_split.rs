@@ -397,19 +397,40 @@ pub fn compress(raw: &[u8], level: i32) -> std::io::Result<Vec<u8>> {
 /// [`compress`] of given chunks (non-empty; each of at most
 /// [`MAX_CHUNK_BYTES`]).
 pub fn compress_chunks(chunks: &[Chunk], level: i32) -> std::io::Result<Vec<u8>> {
+    compress_chunks_with(chunks, level, WINDOW_LOG, false)
+}
+
+/// [`compress_chunks`] with another zstd window (log2 bytes) or with an
+/// independent frame per piece (`independent`): for measuring the
+/// choices of format-spec §2.3; only `window_log <= WINDOW_LOG` without
+/// `independent` writes a conforming file.
+pub fn compress_chunks_with(
+    chunks: &[Chunk],
+    level: i32,
+    window_log: u32,
+    independent: bool,
+) -> std::io::Result<Vec<u8>> {
     use std::io::Write;
     let last = chunks.len().saturating_sub(1);
     let mut pieces = vec![vec![Vec::new(); STREAMS]; chunks.len()];
-    // One context at a time: the streams are independent.
-    for k in 0..STREAMS {
+    let context = || -> std::io::Result<zstd::stream::write::Encoder<'static, Vec<u8>>> {
         let mut z = zstd::stream::write::Encoder::new(Vec::new(), level)?;
         z.include_checksum(true)?;
-        z.window_log(WINDOW_LOG)?;
+        z.window_log(window_log)?;
+        Ok(z)
+    };
+    // One context at a time: the streams are independent.
+    for k in 0..STREAMS {
+        let mut z = context()?;
         for (i, c) in chunks.iter().enumerate() {
             z.write_all(&c.streams[k])?;
             if i < last {
-                z.flush()?;
-                pieces[i][k] = std::mem::take(z.get_mut());
+                if independent {
+                    pieces[i][k] = std::mem::replace(&mut z, context()?).finish()?;
+                } else {
+                    z.flush()?;
+                    pieces[i][k] = std::mem::take(z.get_mut());
+                }
             }
         }
         pieces[last][k] = z.finish()?;
@@ -423,7 +444,10 @@ pub fn compress_chunks(chunks: &[Chunk], level: i32) -> std::io::Result<Vec<u8>>
             put_varint(&mut out, s.len() as u64);
         }
         for (s, x) in c.streams.iter().zip(p) {
-            if c.size() > MAX_CHUNK_BYTES || x.len() as u64 > max_piece_bytes(s.len() as u64) {
+            let conforming = window_log <= WINDOW_LOG && !independent;
+            if conforming
+                && (c.size() > MAX_CHUNK_BYTES || x.len() as u64 > max_piece_bytes(s.len() as u64))
+            {
                 return Err(std::io::Error::other(format!(
                     "split chunk {i} exceeds the bounds of format-spec §2.3"
                 )));
