@@ -1,8 +1,11 @@
 //! Sizes of the split transport (format-spec §2.3) of one packed file
 //! under other chunk targets, zstd windows, and independent frames per
 //! chunk, for the choices stated in the spec:
-//! `cargo run --release -p uts-format --example split_chunk_sizes -- FILE.uts [LEVEL]`
-//! (FILE: a compact2 file with transport 2 or 0).
+//! `cargo run --release -p uts-format --example split_chunk_sizes -- FILE.uts [LEVEL [OUT.uts TARGET]]`
+//! (FILE: a compact2 file with transport 2 or 0). With OUT and TARGET it
+//! also writes FILE as a conforming transport-2 file in chunks of
+//! TARGET stream bytes (small targets: seeds with many chunks for the
+//! fuzzer).
 
 use uts_format::transport_split::{compress_chunks_with, split, CHUNK_TARGET_BYTES, WINDOW_LOG};
 use uts_format::{Header, Transport};
@@ -21,6 +24,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Transport::Raw => bytes[head..].to_vec(),
         Transport::Zstd => return Err("transport 1: repack with transport 2 or 0".into()),
     };
+    if let (Some(out), Some(target)) = (args.next(), args.next()) {
+        let z = uts_format::transport_split::compress_chunks(&split(&raw, target.parse()?), level)?;
+        let mut h = bytes[..head].to_vec();
+        if header.transport == Transport::Raw {
+            let mut hd = header.clone();
+            hd.transport = Transport::ZstdSplit;
+            hd.version = 3;
+            h = hd.to_bytes().to_vec();
+        }
+        h.extend_from_slice(&z);
+        std::fs::write(&out, &h)?;
+    }
     let mut triangles = 0u64;
     for b in uts_format::BlockReader::open(std::io::Cursor::new(&bytes))? {
         triangles += b?.triangles.len() as u64;
