@@ -85,8 +85,9 @@ pub enum Transport {
     Zstd,
     /// Version 3, profile 2 only: the block stream with every traversal
     /// payload's fields moved into byte-aligned streams of one field kind
-    /// each, as one zstd frame (sequential decoding only; the decoder holds
-    /// the decompressed streams). See [`crate::transport_split`].
+    /// each, compressed by zstd per stream in chunks of whole block records
+    /// (sequential decoding only; the decoder holds one chunk, memory
+    /// bounded whatever the file's size). See [`crate::transport_split`].
     #[serde(rename = "zstd-split")]
     ZstdSplit,
 }

@@ -8,12 +8,19 @@
 //! unchanged: [`join`] rebuilds the raw block stream byte for byte, and the
 //! ordinary decoder (CRC, every "must") then reads it.
 //!
-//! Streams, in order (each one zstd frame after the header and a table of
-//! the frames' lengths):
+//! The streams are cut into chunks of whole block records (format-spec
+//! §2.3): each chunk holds the 16 streams' sizes and piece lengths, their
+//! pieces and a CRC-32; each stream is one zstd frame through all chunks
+//! (one context per stream, flushed at every chunk's end, window
+//! 2^[`WINDOW_LOG`]), so [`SplitReader`] decodes from any `Read` with 16
+//! windows plus one chunk of memory, and refuses a chunk whose declared
+//! sizes exceed [`MAX_CHUNK_BYTES`] before reading it.
+//!
+//! Streams, in order:
 //!
 //! | stream | holds |
 //! |---|---|
-//! | 0 `records` | the number of block records split (`u64`), their record headers, strip payloads, a traversal flag byte per traversal block, the end record and footer |
+//! | 0 `records` | the chunk's record headers, strip payloads, a traversal flag byte per traversal block; then raw bytes verbatim (the end record and footer) |
 //! | 1 `ops` | one byte per op, 0..=5 (C L E S R D) |
 //! | 2 `splits` | per S op: `dir` (one byte), `steps_m2` (`u16`) |
 //! | 3 `absolute` | base vertices and absolute escapes: `u16` per coordinate |
@@ -1287,6 +1294,54 @@ mod tests {
             c[bit / 8] ^= 1 << (bit % 8);
             assert!(decompress(&c[..]).is_err(), "bit {bit}");
         }
+    }
+
+    /// A reader that hands out one byte per call, as a slow pipe may.
+    struct Trickle<'a>(&'a [u8]);
+
+    impl std::io::Read for Trickle<'_> {
+        fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+            if self.0.is_empty() || buf.is_empty() {
+                return Ok(0);
+            }
+            buf[0] = self.0[0];
+            self.0 = &self.0[1..];
+            Ok(1)
+        }
+    }
+
+    /// The block decoder reads a file of many chunks from a pipe-like
+    /// reader and yields the triangles of the raw file.
+    #[test]
+    fn block_reader_decodes_many_chunks_from_a_trickle() {
+        let opts = PackOptions::new(0.03)
+            .with_profile(Profile::Compact2)
+            .with_block_triangles(200);
+        let m = procedural::icosphere(4);
+        let (file, _, _) = pack_mesh(&m, &opts, Vec::new()).unwrap();
+        let head = crate::header::HEADER_BYTES;
+        let mut h = crate::header::Header::from_bytes(file[..head].try_into().unwrap()).unwrap();
+        h.transport = crate::header::Transport::ZstdSplit;
+        h.version = 3;
+        let chunks = split(&file[head..], 500);
+        assert!(chunks.len() > 5);
+        let mut z = h.to_bytes().to_vec();
+        z.extend_from_slice(&compress_chunks(&chunks, 3).unwrap());
+        let want = crate::BlockReader::open(&file[..])
+            .unwrap()
+            .read_all_triangles()
+            .unwrap();
+        let got = crate::BlockReader::open(Trickle(&z))
+            .unwrap()
+            .read_all_triangles()
+            .unwrap();
+        assert_eq!(got, want);
+        assert_eq!(got.len(), m.triangles.len());
+        // A chunk cut short ends in a typed error, not a partial success.
+        let cut = crate::BlockReader::open(Trickle(&z[..z.len() - 10]))
+            .unwrap()
+            .read_all_triangles();
+        assert!(matches!(cut, Err(FormatError::Truncated { .. })), "{cut:?}");
     }
 
     #[test]
