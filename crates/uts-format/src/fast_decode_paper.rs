@@ -213,7 +213,7 @@ fn paper_w<const WO: u32>(
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use proptest::prelude::*;
 
     use super::{paper_with, Kernel};
@@ -226,7 +226,8 @@ mod tests {
     use crate::lattice::Lattice;
     use crate::strip::{next_triangle, LatticeStrip, StripEdge, StripStep};
 
-    fn header(n_vertex: u32, offset_bits: u32) -> Header {
+    /// A paper-profile header (shared with the fused decoder's tests).
+    pub(crate) fn header(n_vertex: u32, offset_bits: u32) -> Header {
         Header {
             version: 1,
             profile: Profile::Paper,
@@ -246,11 +247,11 @@ mod tests {
     }
 
     /// Per strip: a seed of the base triangle and (control, offset) steps.
-    type Spec = Vec<(u32, Vec<(bool, [i32; 3])>)>;
+    pub(crate) type Spec = Vec<(u32, Vec<(bool, [i32; 3])>)>;
 
     /// Strips of random walks in `0 .. 2^n_vertex` (clamped, so offsets
     /// near the border change and some exceed the width: escapes).
-    fn strips(spec: &Spec, n_vertex: u32) -> Vec<LatticeStrip> {
+    pub(crate) fn strips(spec: &Spec, n_vertex: u32) -> Vec<LatticeStrip> {
         let top = (1i64 << n_vertex) - 1;
         let clamp = |v: i64| v.clamp(0, top) as i32;
         spec.iter()

@@ -746,67 +746,9 @@ mod tests {
     use crate::block::{
         decode_both, encode_block, flip_record_bits, BlockContext, RecordHeader, BLOCK_HEADER_BYTES,
     };
-    use crate::header::{Header, Profile, Transport};
-    use crate::lattice::Lattice;
-    use crate::strip::{next_triangle, LatticeStrip, StripEdge, StripStep};
+    use crate::header::Profile;
 
-    fn header(n_vertex: u32, offset_bits: u32) -> Header {
-        Header {
-            version: 1,
-            profile: Profile::Paper,
-            transport: Transport::Raw,
-            lattice: Lattice {
-                origin_m: [0.0; 3],
-                dl_m: 1e-3,
-            },
-            n_vertex,
-            paper_offset_bits: offset_bits,
-            max_block_triangles: 4096,
-            lmax_m: 0.025,
-            m: 25.0,
-            l_ts_m: 1.0,
-            view: None,
-        }
-    }
-
-    type Spec = Vec<(u32, Vec<(bool, [i32; 3])>)>;
-
-    /// Strips of random walks in `0 .. 2^n_vertex` (clamped, so some
-    /// offsets exceed the width: escapes).
-    fn strips(spec: &Spec, n_vertex: u32) -> Vec<LatticeStrip> {
-        let top = (1i64 << n_vertex) - 1;
-        let clamp = |v: i64| v.clamp(0, top) as i32;
-        spec.iter()
-            .map(|(seed, steps)| {
-                let s = *seed as i64;
-                let a = [
-                    clamp(s & top),
-                    clamp((s >> 7) & top),
-                    clamp((s >> 14) & top),
-                ];
-                let b = [clamp(a[0] as i64 + 1), a[1], a[2]];
-                let c = [a[0], clamp(a[1] as i64 + 1), clamp(a[2] as i64 + 1)];
-                let mut cur = [a, b, c];
-                let steps = steps
-                    .iter()
-                    .map(|&(e, d)| {
-                        let edge = if e { StripEdge::CA } else { StripEdge::BC };
-                        let t0 = match edge {
-                            StripEdge::BC => cur[2],
-                            StripEdge::CA => cur[0],
-                        };
-                        let vertex = [0, 1, 2].map(|k| clamp(t0[k] as i64 + d[k] as i64));
-                        cur = next_triangle(&cur, edge, vertex);
-                        StripStep { edge, vertex }
-                    })
-                    .collect();
-                LatticeStrip {
-                    base: [a, b, c],
-                    steps,
-                }
-            })
-            .collect()
-    }
+    use crate::fast_decode_paper::tests::{header, strips, Spec};
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(2000))]
