@@ -706,8 +706,6 @@ fn checked_payload(
 #[cfg(test)]
 pub(crate) type Decoded = Option<(Vec<LatticeTriangle>, BlockStats)>;
 
-/// Test hook: decodes one payload with the checked decoder and with the
-/// fast decoder and returns both results, for the agreement property test.
 /// Test helper: flips one bit per entry of `flips` in the encoded block
 /// `rec`. When there are three flips or more, the first lands in record
 /// bytes `8 .. 8 + header_span` (the box and widths); the others land in the
@@ -725,6 +723,55 @@ pub(crate) fn flip_record_bits(rec: &mut [u8], flips: &[u32], header_span: usize
     }
 }
 
+/// What [`damaged_block`] made of an encoded block.
+#[cfg(test)]
+pub(crate) enum Damaged {
+    /// The flipped record header no longer parses (nothing to compare).
+    HeaderRefused,
+    /// The parsed header names another payload length (not a useful case).
+    LengthChanged,
+    /// The damaged record and the context its header gives.
+    Block(Vec<u8>, BlockContext),
+}
+
+/// Test helper for the decoders' agreement property tests: encodes
+/// `strips` as one block, flips bits as [`flip_record_bits`] does, parses
+/// the record header, then appends `extra` (a trailing byte after the
+/// padding, which a decoder must refuse) and cuts `cut` bytes off the end
+/// (a payload cut short, which it must refuse too; at least one payload
+/// byte is kept).
+#[cfg(test)]
+pub(crate) fn damaged_block(
+    h: &Header,
+    strips: &[LatticeStrip],
+    flips: &[u32],
+    header_span: usize,
+    extra: Option<u8>,
+    cut: Option<usize>,
+) -> Damaged {
+    let (mut rec, _) = encode_block(h, strips).expect("encodes");
+    flip_record_bits(&mut rec, flips, header_span);
+    let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
+    let Ok(rh) = RecordHeader::parse(h, &head, 0, 0) else {
+        return Damaged::HeaderRefused;
+    };
+    if rec.len() - BLOCK_HEADER_BYTES != rh.payload_bytes as usize {
+        return Damaged::LengthChanged;
+    }
+    rec.extend(extra);
+    if let Some(k) = cut {
+        rec.truncate((rec.len() - k).max(BLOCK_HEADER_BYTES + 1));
+    }
+    let ctx = BlockContext {
+        triangle_count: rh.triangle_count,
+        bbox: rh.bbox,
+        widths: rh.widths,
+    };
+    Damaged::Block(rec, ctx)
+}
+
+/// Test hook: decodes one payload with the checked decoder and with the
+/// fast decoder and returns both results, for the agreement property tests.
 #[cfg(test)]
 pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (Decoded, Decoded) {
     let len = payload.len();

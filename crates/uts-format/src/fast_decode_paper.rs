@@ -218,10 +218,7 @@ pub(crate) mod tests {
 
     use super::{paper_with, Kernel};
     use crate::bits::padded;
-    use crate::block::{
-        decode_both, encode_block, flip_record_bits, BlockContext, BlockStats, RecordHeader,
-        BLOCK_HEADER_BYTES,
-    };
+    use crate::block::{damaged_block, decode_both, BlockStats, Damaged, BLOCK_HEADER_BYTES};
     use crate::header::{Header, Profile, Transport};
     use crate::lattice::Lattice;
     use crate::strip::{next_triangle, LatticeStrip, StripEdge, StripStep};
@@ -327,25 +324,14 @@ pub(crate) mod tests {
                 .map(|(s, st)| (s, st.into_iter().map(|(e, d)| (e, d.map(|c| c % spread))).collect()))
                 .collect();
             let s = strips(&spec, n_vertex);
-            let (mut rec, _) = encode_block(&h, &s).expect("encodes");
-            flip_record_bits(&mut rec, &flips, 24);
-            let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
-            let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
-                return Ok(());
+            // Bits flipped in the header or payload, a trailing byte (zero or
+            // not) after the padding, a payload cut short: each must be refused.
+            let (rec, ctx) = match damaged_block(&h, &s, &flips, 24, extra, cut) {
+                Damaged::HeaderRefused => return Ok(()),
+                Damaged::LengthChanged => return Err(TestCaseError::reject("payload length changed")),
+                Damaged::Block(rec, ctx) => (rec, ctx),
             };
-            prop_assume!(rec.len() - BLOCK_HEADER_BYTES == rh.payload_bytes as usize);
-            // A trailing byte (zero or not) after the padding must be refused.
-            rec.extend(extra);
-            // So must a payload cut short (the records run past its end).
-            if let Some(k) = cut {
-                rec.truncate((rec.len() - k).max(BLOCK_HEADER_BYTES + 1));
-            }
             let payload = &rec[BLOCK_HEADER_BYTES..];
-            let ctx = BlockContext {
-                triangle_count: rh.triangle_count,
-                bbox: rh.bbox,
-                widths: rh.widths,
-            };
             let (checked, _) = decode_both(&h, &ctx, payload);
             if flips.is_empty() && extra.is_none() && cut.is_none() {
                 prop_assert!(checked.is_some(), "an encoded block decodes");

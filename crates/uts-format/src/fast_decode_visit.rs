@@ -743,9 +743,7 @@ mod tests {
         k
     }
     use crate::bits::padded;
-    use crate::block::{
-        decode_both, encode_block, flip_record_bits, BlockContext, RecordHeader, BLOCK_HEADER_BYTES,
-    };
+    use crate::block::{damaged_block, decode_both, Damaged, BLOCK_HEADER_BYTES};
     use crate::header::Profile;
 
     use crate::fast_decode_paper::tests::{header, strips, Spec};
@@ -776,23 +774,14 @@ mod tests {
                 .map(|(s, st)| (s, st.into_iter().map(|(e, d)| (e, d.map(|c| c % spread))).collect()))
                 .collect();
             let s = strips(&spec, n_vertex);
-            let (mut rec, _) = encode_block(&h, &s).expect("encodes");
-            flip_record_bits(&mut rec, &flips, 24);
-            let head: [u8; BLOCK_HEADER_BYTES] = rec[..BLOCK_HEADER_BYTES].try_into().unwrap();
-            let Ok(rh) = RecordHeader::parse(&h, &head, 0, 0) else {
-                return Ok(());
+            // Bits flipped in the header or payload, a trailing byte (zero or
+            // not) after the padding, a payload cut short: each must be refused.
+            let (rec, ctx) = match damaged_block(&h, &s, &flips, 24, extra, cut) {
+                Damaged::HeaderRefused => return Ok(()),
+                Damaged::LengthChanged => return Err(TestCaseError::reject("payload length changed")),
+                Damaged::Block(rec, ctx) => (rec, ctx),
             };
-            prop_assume!(rec.len() - BLOCK_HEADER_BYTES == rh.payload_bytes as usize);
-            rec.extend(extra);
-            if let Some(k) = cut {
-                rec.truncate((rec.len() - k).max(BLOCK_HEADER_BYTES + 1));
-            }
             let payload = &rec[BLOCK_HEADER_BYTES..];
-            let ctx = BlockContext {
-                triangle_count: rh.triangle_count,
-                bbox: rh.bbox,
-                widths: rh.widths,
-            };
             let (checked, _) = decode_both(&h, &ctx, payload);
             let buf = padded(payload.to_vec());
             // A reused output of another block.
