@@ -19,7 +19,7 @@ use crate::header::{Header, Profile};
 use crate::lattice::{LatticePoint, LatticeTriangle};
 use crate::normal_cone::{cone_of, NormalCone};
 use crate::strip::LatticeStrip;
-use crate::{fast_decode, profile_compact, profile_compact2, profile_paper};
+use crate::{fast_decode, fast_decode_compact2, profile_compact, profile_compact2, profile_paper};
 
 /// Format constant: most triangles one block may hold.
 pub const MAX_BLOCK_TRIANGLES: u32 = 65535;
@@ -510,6 +510,8 @@ pub(crate) struct DecodeScratch {
     pub list: Vec<LatticePoint>,
     /// The traversal decoder's vertices and loops.
     pub traversal: profile_compact2::Scratch,
+    /// The fast traversal decoder's vertices and loops.
+    pub fast_traversal: fast_decode_compact2::Scratch,
 }
 
 impl DecodedBlock {
@@ -596,7 +598,15 @@ pub(crate) fn decode_block_into(
             &mut out.triangles,
             &mut stats,
         ),
-        (_, k) if is_traversal(k) => Err(fast_decode::Fallback),
+        (_, k) if is_traversal(k) => fast_decode_compact2::decode(
+            &ctx,
+            k,
+            &scratch.payload,
+            len,
+            &mut out.triangles,
+            &mut scratch.fast_traversal,
+            &mut stats,
+        ),
         _ => fast_decode::compact(
             &ctx,
             &scratch.payload,
@@ -774,12 +784,24 @@ pub(crate) fn damaged_block(
 /// fast decoder and returns both results, for the agreement property tests.
 #[cfg(test)]
 pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (Decoded, Decoded) {
+    decode_both_kind(h, KIND_STRIPS, ctx, payload)
+}
+
+/// [`decode_both`] for a block of kind `kind` (record byte 1): a traversal
+/// kind goes to the traversal decoders.
+#[cfg(test)]
+pub(crate) fn decode_both_kind(
+    h: &Header,
+    kind: u8,
+    ctx: &BlockContext,
+    payload: &[u8],
+) -> (Decoded, Decoded) {
     let len = payload.len();
     let buf = padded(payload.to_vec());
     let mut out = DecodedBlock::empty();
     let checked = checked_payload(
         h,
-        KIND_STRIPS,
+        kind,
         ctx,
         &buf,
         len,
@@ -799,6 +821,15 @@ pub(crate) fn decode_both(h: &Header, ctx: &BlockContext, payload: &[u8]) -> (De
         ..BlockStats::default()
     };
     let fast = match h.profile {
+        _ if is_traversal(kind) => fast_decode_compact2::decode(
+            ctx,
+            kind,
+            &buf,
+            len,
+            &mut tris,
+            &mut Default::default(),
+            &mut stats,
+        ),
         Profile::Paper => fast_decode::paper(
             h.n_vertex,
             h.paper_offset_bits,

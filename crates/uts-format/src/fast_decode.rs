@@ -99,7 +99,6 @@ impl<'a> WordBits<'a> {
     }
 
     /// The current bit position.
-    #[cfg(target_arch = "x86_64")]
     #[inline(always)]
     pub(crate) fn position(&self) -> u64 {
         self.pos
@@ -207,7 +206,9 @@ pub(crate) fn exact_box(tris: &[LatticeTriangle]) -> [[i32; 3]; 2] {
 
 /// The exact box `[min, max]` of `points` (empty: `[MAX, MIN]`), in a form
 /// the compiler vectorises: the coordinates as one flat `i32` slice, four
-/// points (twelve coordinates, three per axis phase) per step.
+/// points (twelve coordinates, three per axis phase) per step. Inlined, so
+/// that a kernel compiled for AVX2 vectorises it with AVX2.
+#[inline(always)]
 pub(crate) fn exact_box_points(points: &[LatticePoint]) -> [[i32; 3]; 2] {
     let flat: &[i32] = points.as_flattened();
     let mut lo = [i32::MAX; 12];

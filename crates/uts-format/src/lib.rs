@@ -29,6 +29,7 @@ pub mod encoder;
 pub mod error;
 mod fast_decode;
 mod fast_decode_compact;
+mod fast_decode_compact2;
 #[cfg(target_arch = "x86_64")]
 mod fast_decode_compact_avx2;
 mod fast_decode_paper;

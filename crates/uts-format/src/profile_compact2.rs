@@ -185,7 +185,7 @@ struct Frame {
 }
 
 /// floor(sqrt(v)).
-fn isqrt(v: u64) -> u64 {
+pub(crate) fn isqrt(v: u64) -> u64 {
     if v == 0 {
         return 0;
     }
@@ -202,7 +202,7 @@ fn isqrt(v: u64) -> u64 {
 /// n / d rounded to nearest, halves away from zero; `d != 0`, no overflow
 /// for any `n` and `d > i64::MIN`.
 #[inline]
-fn round_div(n: i64, d: i64) -> i64 {
+pub(crate) fn round_div(n: i64, d: i64) -> i64 {
     let (q, r) = (n / d, n % d);
     if r.unsigned_abs() >= d.unsigned_abs() - r.unsigned_abs() {
         if (n < 0) == (d < 0) {
