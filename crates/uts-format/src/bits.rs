@@ -9,6 +9,7 @@
 #[derive(Debug, Default, Clone)]
 pub struct BitWriter {
     bytes: Vec<u8>,
+    /// The bits not yet in `bytes` (fewer than 32 between calls).
     acc: u64,
     acc_bits: u32,
 }
@@ -23,16 +24,17 @@ impl BitWriter {
     #[inline]
     pub fn put(&mut self, value: u32, width: u32) {
         debug_assert!(width <= 32);
-        if width == 0 {
-            return;
-        }
         let v = (value as u64) & ((1u64 << width) - 1);
+        // Fewer than 32 bits held, at most 32 more: they fit the u64, and
+        // whole 32-bit words go out at once (the split transport's join
+        // rebuilds payloads field by field through here).
         self.acc |= v << self.acc_bits;
         self.acc_bits += width;
-        while self.acc_bits >= 8 {
-            self.bytes.push(self.acc as u8);
-            self.acc >>= 8;
-            self.acc_bits -= 8;
+        if self.acc_bits >= 32 {
+            self.bytes
+                .extend_from_slice(&(self.acc as u32).to_le_bytes());
+            self.acc >>= 32;
+            self.acc_bits -= 32;
         }
     }
 
@@ -49,9 +51,8 @@ impl BitWriter {
 
     /// The bytes, the last one padded with zero bits.
     pub fn finish(mut self) -> Vec<u8> {
-        if self.acc_bits > 0 {
-            self.bytes.push(self.acc as u8);
-        }
+        let n = self.acc_bits.div_ceil(8) as usize;
+        self.bytes.extend_from_slice(&self.acc.to_le_bytes()[..n]);
         self.bytes
     }
 }

@@ -9,22 +9,31 @@
 //! and escape residual is at most 16 bits, so with every decoded vertex
 //! inside the box (checked per vertex, as the checked decoder does) every
 //! coordinate difference is below 2^15, every normal component below 2^31,
-//! the apex's cross product below 2^47 and a height numerator below 2^49.
-//! In that range
+//! the apex's cross product below 2^47 and a height numerator below 2^49;
+//! no product overflows `i64`. What makes it fast:
 //!
-//! - `round_div(n, d)` is an `f64` quotient (or product with the
-//!   reciprocal, one for the apex's three divisions by the same divisor),
-//!   truncated, and one exact integer correction step ([`round_div_near`]:
-//!   the `f64` quotient is within 2^-4 of the exact one, so the truncated
-//!   value is within one of the rounded one);
-//! - `isqrt` of a squared normal is the `f64` length and one exact
-//!   correction step ([`isqrt_norm`]);
+//! - no integer division on the way from one vertex to the next (the
+//!   loop's critical path: each new vertex is a corner of the next gate).
+//!   Every `round_div(n, d)` takes an `f64` estimate (a product with a
+//!   reciprocal that does not wait for the numerator: `1 / n_h` for the
+//!   height, `1.732 / |n|` for the apex's three quotients) and checks it
+//!   exactly in integers ([`round_div_est`]); the check is a branch the
+//!   CPU predicts, and a missed estimate takes the exact integer quotient,
+//!   so the result is the checked decoder's for every input, whatever the
+//!   estimate. `isqrt` of a squared normal is the `f64` length corrected
+//!   against the exact square without a branch ([`isqrt_from`]);
 //! - the op code is one table look-up on the next five bits, by the
-//!   previous op (the version-3 ranks) ([`OP_TABLE`]);
-//! - the loops are one array of nodes (vertex, opposite, next, previous);
-//! - the exact box is the running box of the real vertices, compared with
-//!   the stored box once per block, when every real vertex is a corner of
-//!   some output triangle (marked at emission), else the box of the output.
+//!   previous op (the version-3 ranks) ([`OP_TABLE_V3`]);
+//! - the loops are one array of nodes (vertex, opposite, next, previous),
+//!   read field by field, and the vertices are 16-byte points written and
+//!   read whole, so that reading what the previous op just wrote forwards
+//!   from its stores; both are slices with their own counters (grown when
+//!   full), so stores do not make the loop reload vector headers;
+//! - triangles go straight into the caller's vector (its spare capacity,
+//!   at most `triangle_count`), and the exact box is checked once per
+//!   block on the output ([`exact_box_points`], vectorised);
+//! - the loop is compiled twice, for the x86-64 baseline and for AVX2 and
+//!   BMI2 (chosen at run time as the paper kernel is).
 //!
 //! Any condition the checked decoder rejects (a vertex outside the box, an
 //! L or R on a loop of three, an E on a longer loop, a bad split, one real
@@ -35,11 +44,12 @@
 //! padding (or 0); every op consumes at least one bit and the position is
 //! checked against the payload's end once per op, so a payload that runs
 //! out ends the loop. The property tests hold this decoder to the checked
-//! one on valid and damaged blocks (`block::tests`).
+//! one, kernel by kernel, on valid and damaged blocks (`tests` below).
 
 use crate::block::{BlockContext, BlockStats};
 use crate::fast_decode::{exact_box_points, finish_end, mask, sext, Fallback, WordBits};
-use crate::lattice::{LatticePoint, LatticeTriangle};
+use crate::fast_decode_paper::Kernel;
+use crate::lattice::LatticeTriangle;
 use crate::profile_compact2::{
     KIND_V3, MAX_BASE_BITS, MAX_RESIDUAL_BITS, MAX_SPLIT_BITS, OP_BY_RANK, PRED_EQUILATERAL,
     PRED_PARALLELOGRAM,
@@ -62,7 +72,7 @@ struct Node {
 /// Reusable memory of the fast traversal decoder.
 #[derive(Debug, Default)]
 pub(crate) struct Scratch {
-    pts: Vec<LatticePoint>,
+    pts: Vec<Point>,
     nodes: Vec<Node>,
     stack: Vec<(u32, u32)>,
 }
@@ -120,8 +130,12 @@ fn cross3(x: V3, y: V3) -> V3 {
     ]
 }
 
+/// A decoded vertex, padded to 16 bytes: written and read whole, so that
+/// reading a vertex just written forwards from the one store.
+type Point = [i32; 4];
+
 #[inline(always)]
-fn wide(p: LatticePoint) -> V3 {
+fn wide(p: Point) -> V3 {
     [p[0] as i64, p[1] as i64, p[2] as i64]
 }
 
@@ -204,11 +218,7 @@ fn norm(n: V3) -> (u64, f64) {
 fn apex(a: V3, b: V3, n: V3) -> V3 {
     let (v, len) = norm(n);
     if v == 0 {
-        return [
-            (a[0] + b[0]) >> 1,
-            (a[1] + b[1]) >> 1,
-            (a[2] + b[2]) >> 1,
-        ];
+        return [(a[0] + b[0]) >> 1, (a[1] + b[1]) >> 1, (a[2] + b[2]) >> 1];
     }
     let d = 1000 * isqrt_from(len, v) as i64;
     let k = 1.732 / len;
@@ -275,7 +285,7 @@ impl Frame {
 /// from the gate's node `ng` and the next node `gn`; `pts` holds only
 /// in-box real vertices and dummies.
 #[inline(always)]
-fn frame(pts: &[LatticePoint], nodes: &[Node], g: u32, gn: u32, lo: [i32; 3], pred: u8) -> Frame {
+fn frame(pts: &[Point], nodes: &[Node], g: u32, gn: u32, lo: [i32; 3], pred: u8) -> Frame {
     // Field by field: a whole-node load would span the previous op's
     // narrower stores to it and stall store forwarding.
     let ng = &nodes[g as usize];
@@ -306,7 +316,7 @@ fn frame(pts: &[LatticePoint], nodes: &[Node], g: u32, gn: u32, lo: [i32; 3], pr
 /// The frame of a gate with a dummy among its ends or its opposite vertex.
 #[cold]
 #[inline(never)]
-fn frame_border(pts: &[LatticePoint], nodes: &[Node], g: u32, gn: u32, lo: [i32; 3]) -> Frame {
+fn frame_border(pts: &[Point], nodes: &[Node], g: u32, gn: u32, lo: [i32; 3]) -> Frame {
     let pt = |i: u32| pts[i as usize];
     let real = |i: u32| pts[i as usize][0] != DUMMY;
     let (ng, ngn) = (nodes[g as usize], nodes[gn as usize]);
@@ -344,11 +354,7 @@ fn frame_border(pts: &[LatticePoint], nodes: &[Node], g: u32, gn: u32, lo: [i32;
                     a,
                 },
                 None => Frame {
-                    p: [
-                        (a[0] + b[0]) >> 1,
-                        (a[1] + b[1]) >> 1,
-                        (a[2] + b[2]) >> 1,
-                    ],
+                    p: [(a[0] + b[0]) >> 1, (a[1] + b[1]) >> 1, (a[2] + b[2]) >> 1],
                     n: [0; 3],
                     a,
                 },
@@ -357,7 +363,7 @@ fn frame_border(pts: &[LatticePoint], nodes: &[Node], g: u32, gn: u32, lo: [i32;
         (true, false) => border(a_i, p_i, normal(p_i, a_i, po_i)),
         (false, true) => border(b_i, c_i, normal(b_i, c_i, co_i)),
         (false, false) => Frame {
-            p: wide(lo),
+            p: [lo[0] as i64, lo[1] as i64, lo[2] as i64],
             n: [0; 3],
             a: [0; 3],
         },
@@ -375,27 +381,6 @@ fn grow<T: Copy + Default>(v: &mut Vec<T>) -> &mut [T] {
     v
 }
 
-/// Which decode loop runs: compiled for the x86-64 baseline, or for AVX2
-/// and BMI2 (three-operand shifts, vectorised exact box), chosen at run
-/// time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum Kernel {
-    /// The x86-64 baseline (and every other target).
-    Portable,
-    /// AVX2, BMI1 and BMI2 ([`crate::fast_decode_paper_avx2::available`]).
-    #[cfg(target_arch = "x86_64")]
-    Avx2,
-}
-
-/// The kernel this CPU runs.
-fn kernel() -> Kernel {
-    #[cfg(target_arch = "x86_64")]
-    if crate::fast_decode_paper_avx2::available() && std::env::var_os("C2_PORTABLE").is_none() {
-        return Kernel::Avx2;
-    }
-    Kernel::Portable
-}
-
 /// Decodes a traversal payload (`buf` padded, `len` payload bytes) into
 /// `out` (cleared first); returns the payload bits used, or [`Fallback`]
 /// (with `out` empty) when the checked decoder must decide.
@@ -408,10 +393,22 @@ pub(crate) fn decode(
     sc: &mut Scratch,
     stats: &mut BlockStats,
 ) -> Result<u64, Fallback> {
-    decode_with(kernel(), ctx, kind, buf, len, out, sc, stats)
+    decode_with(
+        crate::fast_decode_paper::kernel(),
+        ctx,
+        kind,
+        buf,
+        len,
+        out,
+        sc,
+        stats,
+    )
 }
 
-/// [`decode`] with the given kernel.
+/// [`decode`] with the given kernel: the decode loop compiled for the
+/// x86-64 baseline, or for AVX2 and BMI2 (three-operand shifts and
+/// floating point, a vectorised exact box), chosen as the paper kernel is
+/// (the CPU, and `UTS_DECODE_KERNEL=portable`).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn decode_with(
     k: Kernel,
@@ -534,12 +531,12 @@ fn decode_body(
     let nodes_v = &mut sc.nodes;
     let stack = &mut sc.stack;
     if pts_v.len() < total / 2 + 64 {
-        pts_v.resize(total / 2 + 64, [0; 3]);
+        pts_v.resize(total / 2 + 64, [0; 4]);
     }
     if nodes_v.len() < 64 {
         nodes_v.resize(64, Node::default());
     }
-    let mut pts: &mut [LatticePoint] = pts_v;
+    let mut pts: &mut [Point] = pts_v;
     let mut nodes: &mut [Node] = nodes_v;
     let mut np = 0usize;
     let mut components = 0u32;
@@ -572,7 +569,7 @@ fn decode_body(
             if np == pts.len() {
                 pts = grow(pts_v);
             }
-            pts[np] = [v[0] as i32, v[1] as i32, v[2] as i32];
+            pts[np] = [v[0] as i32, v[1] as i32, v[2] as i32, 0];
             np += 1;
             (np - 1) as u32
         }};
@@ -593,7 +590,8 @@ fn decode_body(
     macro_rules! emit {
         ($t:expr) => {{
             let t: [u32; 3] = $t;
-            let tri = [pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]];
+            let (p, q, u) = (pts[t[0] as usize], pts[t[1] as usize], pts[t[2] as usize]);
+            let tri = [[p[0], p[1], p[2]], [q[0], q[1], q[2]], [u[0], u[1], u[2]]];
             if tri[0][0] != DUMMY && tri[1][0] != DUMMY && tri[2][0] != DUMMY {
                 match spare.get_mut(nout) {
                     Some(slot) => {
@@ -695,7 +693,7 @@ fn decode_body(
                         if np == pts.len() {
                             pts = grow(pts_v);
                         }
-                        pts[np] = [DUMMY; 3];
+                        pts[np] = [DUMMY; 4];
                         np += 1;
                         (np - 1) as u32
                     };
@@ -840,7 +838,13 @@ mod tests {
     /// The strips of one block of a jittered procedural surface (grid,
     /// icosphere or torus) quantized on a lattice of step `dl`: traversal
     /// blocks with every predictor, escapes where the step is fine, borders.
-    fn block(shape: u8, size: u32, dl: f64, jitter: &[(f32, f32, f32)], max: usize) -> Vec<LatticeStrip> {
+    fn block(
+        shape: u8,
+        size: u32,
+        dl: f64,
+        jitter: &[(f32, f32, f32)],
+        max: usize,
+    ) -> Vec<LatticeStrip> {
         let mut m = match shape % 3 {
             0 => procedural::grid(size + 1, size / 2 + 1, 0.1),
             1 => procedural::icosphere(size.min(4)),
@@ -1021,7 +1025,16 @@ mod tests {
             }
         }
         let m = (1i64 << 31) - 1;
-        for n in [[0, 0, 0], [1, 0, 0], [m, m, m], [-m, m, -m], [m, 0, 0], [3, 4, 0], [m, 1, 0], [m, m, 0]] {
+        for n in [
+            [0, 0, 0],
+            [1, 0, 0],
+            [m, m, m],
+            [-m, m, -m],
+            [m, 0, 0],
+            [3, 4, 0],
+            [m, 1, 0],
+            [m, m, 0],
+        ] {
             let sq: u64 = n.iter().map(|&c: &i64| (c * c) as u64).sum();
             let (v, len) = norm(n);
             assert_eq!(v, sq);
