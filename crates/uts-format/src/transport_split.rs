@@ -83,6 +83,31 @@ fn class(d: [i64; 3]) -> usize {
     }
 }
 
+/// Per pair code below `PAIR_RADIX^2`: its two tangent residuals and their
+/// context class (the join's table).
+const PAIR_CODES: [(i8, i8, u8); 225] = {
+    let mut t = [(0i8, 0i8, 0u8); 225];
+    let mut p = 0;
+    while p < 225 {
+        let (a, b) = ((p % 15) as u64, (p / 15) as u64);
+        let (x, y) = (unzz(a), unzz(b));
+        let m = if x.unsigned_abs() > y.unsigned_abs() {
+            x.unsigned_abs()
+        } else {
+            y.unsigned_abs()
+        };
+        let class = match m {
+            0..=1 => 0,
+            2..=4 => 1,
+            5..=8 => 2,
+            _ => 3,
+        };
+        t[p] = (x as i8, y as i8, class);
+        p += 1;
+    }
+    t
+};
+
 /// The traversal flag byte: payload kept as is, in `records`.
 const FLAG_RAW: u8 = 0;
 /// The traversal flag byte: payload in the field streams.
@@ -99,7 +124,7 @@ fn zz(d: i64) -> u64 {
 }
 
 #[inline]
-fn unzz(z: u64) -> i64 {
+const fn unzz(z: u64) -> i64 {
     (z >> 1) as i64 ^ -((z & 1) as i64)
 }
 
@@ -844,8 +869,15 @@ impl<'a> Cursors<'a> {
         Ok(b)
     }
 
+    #[inline]
     fn byte(&mut self, k: usize, offset: u64) -> Result<u8, FormatError> {
-        Ok(self.take(k, 1, offset)?[0])
+        match self.s[k].get(self.at[k]) {
+            Some(&b) => {
+                self.at[k] += 1;
+                Ok(b)
+            }
+            None => Err(self.take(k, 1, offset).expect_err("at the end")),
+        }
     }
 
     fn u16(&mut self, k: usize, offset: u64) -> Result<u64, FormatError> {
@@ -863,15 +895,19 @@ impl<'a> Cursors<'a> {
     fn residual(&mut self, offset: u64) -> Result<[i64; 3], FormatError> {
         let c = self.ctx;
         let p = self.byte(PAIRS + c, offset)?;
-        let (a, b) = if p == ESCAPE {
-            (self.value(WIDE + c, offset)?, self.value(WIDE + c, offset)?)
-        } else if (p as u64) < PAIR_RADIX * PAIR_RADIX {
-            (p as u64 % PAIR_RADIX, p as u64 / PAIR_RADIX)
+        let mut d = if (p as u64) < PAIR_RADIX * PAIR_RADIX {
+            // One look-up: the pair's two values and their class.
+            let (x, y, class) = PAIR_CODES[p as usize];
+            self.ctx = class as usize;
+            [x as i64, y as i64, 0]
+        } else if p == ESCAPE {
+            let (a, b) = (self.value(WIDE + c, offset)?, self.value(WIDE + c, offset)?);
+            let d = [unzz(a), unzz(b), 0];
+            self.ctx = class(d);
+            d
         } else {
             return Err(bad(offset, "pair", p, "0..=224 or 255"));
         };
-        let mut d = [unzz(a), unzz(b), 0];
-        self.ctx = class(d);
         d[2] = unzz(self.value(HEIGHTS + self.ctx, offset)?);
         Ok(d)
     }
@@ -972,9 +1008,13 @@ fn join_payload(h: &[u8], n: usize, c: &mut Cursors, offset: u64) -> Result<Vec<
                 0 => {
                     let d = c.residual(offset)?;
                     if v3 && fits(d, st, sh) {
-                        w.put(0, 1);
-                        w.put_signed(d[0] as i32, st);
-                        w.put_signed(d[1] as i32, st);
+                        // The flag 0 and the two tangents (1 + 2 st <= 31
+                        // bits) in one field, then the height.
+                        let m = (1u32 << st) - 1;
+                        w.put(
+                            ((d[0] as u32 & m) << 1) | ((d[1] as u32 & m) << (1 + st)),
+                            1 + 2 * st,
+                        );
                         w.put_signed(d[2] as i32, sh);
                         continue;
                     }
