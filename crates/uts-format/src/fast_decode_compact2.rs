@@ -282,7 +282,7 @@ impl Frame {
 }
 
 /// The frame at a gate (the checked decoder's `frame`, format-spec §13.4),
-/// from the gate's node `ng` and the next node `gn`; `pts` holds only
+/// from the gate's node `g` and the next node `gn`; `pts` holds only
 /// in-box real vertices and dummies.
 #[inline(always)]
 fn frame(pts: &[Point], nodes: &[Node], g: u32, gn: u32, lo: [i32; 3], pred: u8) -> Frame {
