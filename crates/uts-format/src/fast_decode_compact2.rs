@@ -958,6 +958,47 @@ mod tests {
             }
         }
 
+        /// Any payload, kind, widths and box (in their header ranges) end in
+        /// triangles or [`Fallback`] on every kernel, never a panic (in a
+        /// debug build: no arithmetic overflow either) or an endless loop,
+        /// and what is accepted is what the checked decoder gives.
+        #[test]
+        fn arbitrary_payloads_never_panic(
+            bytes in proptest::collection::vec(any::<u8>(), 0..300),
+            wb in 0u32..=15, wr in 2u32..=16, wh in 2u32..=16, ws in 0u32..=16, count in 1u32..200,
+            pred in 1u8..=3, we in 0u8..=16, v3 in any::<bool>(), lo in any::<[i32; 3]>(),
+        ) {
+            let kind = pred | we << 2 | if v3 { KIND_V3 } else { 0 };
+            let top = (1i64 << wb) - 1;
+            let lo = lo.map(|c| (c as i64).clamp(i32::MIN as i64, i32::MAX as i64 - top) as i32);
+            let ctx = BlockContext {
+                triangle_count: count,
+                bbox: [lo, lo.map(|c| (c as i64 + top) as i32)],
+                widths: crate::block::BlockWidths { strip: ws, base: wb, resid: wr, index: wh },
+            };
+            let h = header(3);
+            let (checked, _) = decode_both_kind(&h, kind, &ctx, &bytes);
+            let buf = padded(bytes.clone());
+            for k in kernels() {
+                let mut tris = Vec::new();
+                let mut stats = BlockStats {
+                    widths: ctx.widths,
+                    payload_bytes: bytes.len() as u32,
+                    record_bytes: (BLOCK_HEADER_BYTES + bytes.len()) as u32,
+                    ..BlockStats::default()
+                };
+                let got = decode_with(k, &ctx, kind, &buf, bytes.len(), &mut tris, &mut Scratch::default(), &mut stats)
+                    .ok()
+                    .map(|bits| {
+                        stats.payload_bits = bits;
+                        (tris, stats)
+                    });
+                if got.is_some() {
+                    prop_assert_eq!(&checked, &got, "kernel {:?}", k);
+                }
+            }
+        }
+
         /// The `f64` rounded division equals the checked decoder's integer
         /// one in the range the decoder uses it (and beyond).
         #[test]
