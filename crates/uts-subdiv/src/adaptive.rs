@@ -11,8 +11,11 @@
 //!    lattice spacing over the larger of its edges' stretch and its
 //!    interior's ([`interior_stretch`]).
 //! 3. **Triangles** are tessellated in fixed chunks of [`CHUNK`] input
-//!    triangles, in parallel waves, kept in chunk order: the output is the
-//!    same for any thread count. The running count is exact; once it
+//!    triangles by every thread, taken in chunk order and appended strictly
+//!    in chunk order by whichever thread finishes the chunk the append
+//!    waits for ([`crate::ordered`]: no barrier, the others keep working,
+//!    a bounded window of finished chunks): the output is the same for any
+//!    thread count. The running count is exact; once it
 //!    passes the limit the remaining chunks are only counted, not kept, so
 //!    the refusal names the exact count ("exactly N") without the memory
 //!    ever holding more than the limit. Otherwise the exact total sizes the
@@ -33,7 +36,7 @@
 //! inside charts), then interior points by chart (a single triangle is a
 //! chart of one), charts in order of their first triangle.
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use glam::{DVec3, Vec3};
@@ -42,6 +45,7 @@ use uts_mesh::Mesh;
 
 use crate::chart::{self, ChartLimits, Charts, Domain, Ring2};
 use crate::normals::{edge_data, Prepared};
+use crate::ordered::for_each_ordered;
 use crate::scheme::{edge_point, interior_point, EdgeData, Scheme, TriCtx};
 use crate::tessellate::{ring_starts, tessellate, Choice, Flat, Tess};
 use crate::{GenStats, Progress, SubdivError};
@@ -140,10 +144,6 @@ pub fn run(
     if target.is_nan() || target <= 0.0 {
         return Err(SubdivError::BadLmax { lmax_m });
     }
-    let plans: Vec<EdgePlan> = (0..prep.edges.edges.len())
-        .into_par_iter()
-        .map(|e| plan_edge(scheme, &edge_data(prep, e), target))
-        .collect();
     let tris = &prep.mesh.triangles;
     // A rigorous lower bound first, in O(T): no triangle with every edge at
     // most the target is larger than the equilateral one, so the output
@@ -165,14 +165,24 @@ pub fn run(
             lmax_m,
         });
     }
+    // The charts (sequential greedy growth, independent of the thread
+    // count; it needs no plans) beside the edge plans (parallel, taken by
+    // the other threads; the growth's thread helps once it is done).
+    let (charts, plans): (Charts, Vec<EdgePlan>) = rayon::join(
+        || chart::grow(prep, target, chart_limits),
+        || {
+            (0..prep.edges.edges.len())
+                .into_par_iter()
+                .map(|e| plan_edge(scheme, &edge_data(prep, e), target))
+                .collect()
+        },
+    );
     let h_of = |t: usize| -> f64 {
         let s = prep.edges.tri_edges[t]
             .iter()
             .fold(1.0f64, |m, &e| m.max(plans[e as usize].stretch));
         LATTICE_SPACING / s
     };
-    // Charts (sequential greedy growth: independent of the thread count).
-    let charts = chart::grow(prep, &plans, target, chart_limits);
     // Edge point offsets (none for edges inside a chart).
     let own_points = |e: usize| -> u64 {
         if charts.interior_edge[e] {
@@ -209,7 +219,7 @@ pub fn run(
     };
     // The output, in order: input vertices, edge points (evaluated once
     // per edge, in place), then each chunk's points and triangles, appended
-    // wave by wave. The exact size is known only at the end; the buffers
+    // chunk by chunk. The exact size is known only at the end; the buffers
     // reserve a generous bound (address space only: pages are touched as
     // they are written), so they are filled without reallocation or a
     // second copy in all but extreme cases.
@@ -256,8 +266,8 @@ pub fn run(
         ..ctx
     };
     let mut triangles: Vec<[u32; 3]> = Vec::with_capacity(cap_t);
-    // Tessellate in fixed chunks, in parallel waves, appended in chunk
-    // order. The running count is exact; once it passes the limit the
+    // Tessellate in fixed chunks, in parallel, appended in chunk order.
+    // The running count is exact; once it passes the limit the
     // output is dropped and the rest only counted, so the refusal names the
     // exact count and memory never holds more than the limit.
     // Chunks: consecutive charts of at least CHUNK input triangles.
@@ -274,10 +284,10 @@ pub fn run(
         chunk_start.push(charts.len());
     }
     let n_chunks = chunk_start.len() - 1;
-    // Chunks per wave: 8 per thread (2 per thread left a thread idle at
-    // the end of each wave: 1.1x the generate time on the bunny, for about
-    // 25 MB more peak memory there; docs/subdivision.md).
-    let wave = (rayon::current_num_threads() * 8).max(1);
+    // Finished chunks that may wait for the append: 8 per thread (the wave
+    // size of the waves this hand-off replaced, so the memory bound is
+    // theirs; docs/subdivision.md).
+    let window = (rayon::current_num_threads() * 8).max(1);
     let mut stats = GenStats {
         cracked_edges: plans.iter().filter(|p| p.curves == 2).count() as u64,
         charts: (0..charts.len())
@@ -292,24 +302,32 @@ pub fn run(
     };
     let (mut total_t, mut total_p) = (0u64, 0u64);
     let mut count_only = false;
+    let mut failed: Option<SubdivError> = None;
+    // Whether chunks started now keep their output (cleared once the count
+    // passes the limit; a chunk started before that keeps it, and the
+    // append drops it).
+    let keep = AtomicBool::new(true);
     let done = AtomicU64::new(0);
-    for w0 in (0..n_chunks).step_by(wave) {
-        let keep = !count_only;
-        let outs: Vec<ChunkOut> = (w0..(w0 + wave).min(n_chunks))
-            .into_par_iter()
-            .map_init(Scratch::default, |sc, c| {
-                let r = chunk_start[c]..chunk_start[c + 1];
-                let n = charts.start[r.end] as u64 - charts.start[r.start] as u64;
-                let o = ctx.chunk(&charts, r, &h_of, keep, sc);
-                done.fetch_add(n, Ordering::Relaxed);
-                o
-            })
-            .collect();
-        for o in outs {
+    // Chunks are tessellated by every thread, taken in order, and appended
+    // strictly in chunk order by whichever thread finishes the chunk the
+    // append waits for, while the others go on tessellating.
+    for_each_ordered(
+        n_chunks,
+        window,
+        Scratch::default,
+        |sc, c| {
+            let r = chunk_start[c]..chunk_start[c + 1];
+            let n = charts.start[r.end] as u64 - charts.start[r.start] as u64;
+            let o = ctx.chunk(&charts, r, &h_of, keep.load(Ordering::Relaxed), sc);
+            done.fetch_add(n, Ordering::Relaxed);
+            o
+        },
+        |_, o| {
             if o.internal {
-                return Err(SubdivError::Internal(
+                failed = Some(SubdivError::Internal(
                     "a chart failed the flattening it passed while growing".into(),
                 ));
+                return false;
             }
             total_t += o.n_tris;
             total_p += o.n_points;
@@ -317,9 +335,10 @@ pub fn run(
             stats.fixup_points += o.fixups;
             stats.zipped_triangles += o.zipped;
             if acc + total_p >= FLAG as u64 {
-                return Err(SubdivError::TooManyVertices {
+                failed = Some(SubdivError::TooManyVertices {
                     count: acc + total_p,
                 });
+                return false;
             }
             if !count_only {
                 let base = positions.len() as u32;
@@ -329,16 +348,23 @@ pub fn run(
                         .iter()
                         .map(|t| t.map(|i| if i & FLAG != 0 { (i & !FLAG) + base } else { i })),
                 );
+                if total_t > max_triangles {
+                    // Only counted from here on: memory never holds more
+                    // than the limit (and the window).
+                    count_only = true;
+                    keep.store(false, Ordering::Relaxed);
+                    positions = Vec::new();
+                    triangles = Vec::new();
+                }
             }
-        }
-        if total_t > max_triangles && !count_only {
-            count_only = true;
-            positions = Vec::new();
-            triangles = Vec::new();
-        }
-        if let Some(p) = progress {
-            p(done.load(Ordering::Relaxed) as f64 / tris.len().max(1) as f64);
-        }
+            if let Some(p) = progress {
+                p(done.load(Ordering::Relaxed) as f64 / tris.len().max(1) as f64);
+            }
+            true
+        },
+    );
+    if let Some(e) = failed {
+        return Err(e);
     }
     stats.predicted_triangles = total_t;
     if count_only {
@@ -696,30 +722,40 @@ impl Ctx<'_> {
         out.points
             .extend(tess.interior_p.iter().map(|q| q.as_vec3()));
         let (ring_p, ring_n, ring_id) = (&sc.ring_p, &sc.ring_n, &sc.ring_id);
-        let get = |i: u32| -> (DVec3, DVec3) {
+        // Plain scalar accessors (an array map of (point, normal) pairs
+        // compiled to overlapping stack copies).
+        let pos = |i: u32| -> DVec3 {
             if i < nb {
-                (ring_p[i as usize], ring_n[i as usize])
+                ring_p[i as usize]
             } else {
-                let j = (i - nb) as usize;
-                (
-                    tess.interior_p[j],
-                    tess.interior_n.get(j).copied().unwrap_or(DVec3::ZERO),
-                )
+                tess.interior_p[(i - nb) as usize]
             }
         };
-        for lt in &tess.triangles {
-            let [(a, na), (b, nb_), (c, nc)] = lt.map(get);
-            let gn = (b - a).cross(c - a);
-            if gn.dot(na + nb_ + nc) < 0.0 {
+        let nrm = |i: u32| -> DVec3 {
+            if i < nb {
+                ring_n[i as usize]
+            } else {
+                tess.interior_n
+                    .get((i - nb) as usize)
+                    .copied()
+                    .unwrap_or(DVec3::ZERO)
+            }
+        };
+        let id = |i: u32| -> u32 {
+            if i < nb {
+                ring_id[i as usize]
+            } else {
+                FLAG | (base + i - nb)
+            }
+        };
+        out.tris.reserve(tess.triangles.len());
+        for &[i, j, k] in &tess.triangles {
+            let a = pos(i);
+            let gn = (pos(j) - a).cross(pos(k) - a);
+            if gn.dot(nrm(i) + nrm(j) + nrm(k)) < 0.0 {
                 out.folds += 1;
             }
-            out.tris.push(lt.map(|i| {
-                if i < nb {
-                    ring_id[i as usize]
-                } else {
-                    FLAG | (base + i - nb)
-                }
-            }));
+            out.tris.push([id(i), id(j), id(k)]);
         }
     }
 
@@ -763,36 +799,40 @@ impl Ctx<'_> {
             out.points
                 .extend(tess.interior_p.iter().map(|q| q.as_vec3()));
             let (ring_p, ring_b, ring_id) = (&sc.ring_p, &sc.ring_b, &sc.ring_id);
-            for lt in &tess.triangles {
-                let pos = |i: u32| {
-                    if i < nb {
-                        ring_p[i as usize]
-                    } else {
-                        tess.interior_p[(i - nb) as usize]
-                    }
-                };
-                let bar = |i: u32| {
-                    if i < nb {
-                        ring_b[i as usize]
-                    } else {
-                        tess.interior[(i - nb) as usize]
-                    }
-                };
-                let [a, b, c] = lt.map(pos);
-                let gn = (b - a).cross(c - a);
-                let bs = lt.map(bar);
-                let w = [0, 1, 2].map(|k| (bs[0][k] + bs[1][k] + bs[2][k]) / 3.0);
-                let pn = n[0] * w[0] + n[1] * w[1] + n[2] * w[2];
+            let pos = |i: u32| -> DVec3 {
+                if i < nb {
+                    ring_p[i as usize]
+                } else {
+                    tess.interior_p[(i - nb) as usize]
+                }
+            };
+            let bar = |i: u32| -> [f64; 3] {
+                if i < nb {
+                    ring_b[i as usize]
+                } else {
+                    tess.interior[(i - nb) as usize]
+                }
+            };
+            let id = |i: u32| -> u32 {
+                if i < nb {
+                    ring_id[i as usize]
+                } else {
+                    FLAG | (base + i - nb)
+                }
+            };
+            out.tris.reserve(tess.triangles.len());
+            for &[i, j, k] in &tess.triangles {
+                let a = pos(i);
+                let gn = (pos(j) - a).cross(pos(k) - a);
+                let (bi, bj, bk) = (bar(i), bar(j), bar(k));
+                let w0 = (bi[0] + bj[0] + bk[0]) / 3.0;
+                let w1 = (bi[1] + bj[1] + bk[1]) / 3.0;
+                let w2 = (bi[2] + bj[2] + bk[2]) / 3.0;
+                let pn = n[0] * w0 + n[1] * w1 + n[2] * w2;
                 if gn.dot(pn) < 0.0 {
                     out.folds += 1;
                 }
-                out.tris.push(lt.map(|i| {
-                    if i < nb {
-                        ring_id[i as usize]
-                    } else {
-                        FLAG | (base + i - nb)
-                    }
-                }));
+                out.tris.push([id(i), id(j), id(k)]);
             }
         }
         out
@@ -844,6 +884,75 @@ mod bound_tests {
                     r.report.output_triangles
                 );
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod hand_off_tests {
+    use crate::{subdivide, Scheme, SubdivError, SubdivOptions};
+    use std::sync::Mutex;
+    use uts_mesh::procedural;
+
+    fn pool(threads: usize) -> rayon::ThreadPool {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+    }
+
+    /// Many chunks (a torus of 2,400 triangles: about 37 chunks), so the
+    /// limit is passed in the middle of the hand-off.
+    fn torus() -> uts_mesh::Mesh {
+        procedural::torus(1.0, 0.3, 60, 20)
+    }
+
+    #[test]
+    fn a_refusal_names_the_exact_count_for_any_thread_count_and_limit() {
+        let m = torus();
+        let opts = SubdivOptions::new(0.01).with_scheme(Scheme::Arc);
+        let exact = subdivide(&m, &opts, None).unwrap().report.output_triangles;
+        for threads in [1, 2, 3] {
+            pool(threads).install(|| {
+                for limit in [exact - 1, exact - exact / 20, exact - exact / 10] {
+                    let e =
+                        subdivide(&m, &opts.clone().with_max_triangles(limit), None).unwrap_err();
+                    match e {
+                        SubdivError::TooManyTriangles {
+                            predicted,
+                            exact: true,
+                            limit: l,
+                            ..
+                        } => {
+                            assert_eq!(predicted, exact, "{threads} threads, limit {limit}");
+                            assert_eq!(l, limit);
+                        }
+                        // Below the area bound the refusal comes first.
+                        SubdivError::TooManyTriangles { exact: false, .. } => {
+                            assert!(limit < exact - exact / 20, "{threads} threads, {limit}")
+                        }
+                        other => panic!("{other}"),
+                    }
+                }
+                let ok = subdivide(&m, &opts.clone().with_max_triangles(exact), None).unwrap();
+                assert_eq!(ok.report.output_triangles, exact);
+            });
+        }
+    }
+
+    #[test]
+    fn progress_rises_to_one_for_any_thread_count() {
+        let m = torus();
+        for threads in [1, 2, 3] {
+            let seen = Mutex::new(Vec::new());
+            let cb = |f: f64| seen.lock().unwrap().push(f);
+            pool(threads).install(|| {
+                subdivide(&m, &SubdivOptions::new(0.01), Some(&cb)).unwrap();
+            });
+            let seen = seen.into_inner().unwrap();
+            assert!(seen.len() > 10, "{threads} threads: {} calls", seen.len());
+            assert!(seen.windows(2).all(|w| w[0] <= w[1]), "{threads} threads");
+            assert_eq!(seen.last().copied(), Some(1.0), "{threads} threads");
         }
     }
 }

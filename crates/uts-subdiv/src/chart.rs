@@ -46,7 +46,6 @@
 use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
-use crate::adaptive::EdgePlan;
 use crate::buckets::Buckets;
 use crate::normals::Prepared;
 use crate::tessellate::{refine, Tess, INSET, LAYER_GAP, MIN_SEPARATION};
@@ -127,10 +126,12 @@ impl Default for ChartLimits {
     }
 }
 
-/// True when edge `e` may lie inside a chart.
-fn smooth_edge(prep: &Prepared, plans: &[EdgePlan], e: usize) -> bool {
+/// True when edge `e` may lie inside a chart. (An edge with two curves,
+/// plain PN at split normals, has split normals, so it is never smooth:
+/// the edge alone decides, without its plan.)
+fn smooth_edge(prep: &Prepared, e: usize) -> bool {
     let edge = &prep.edges.edges[e];
-    if !(edge.face_count == 2 && edge.forward_count == 1 && plans[e].curves == 1) {
+    if !(edge.face_count == 2 && edge.forward_count == 1) {
         return false;
     }
     let data = crate::normals::edge_data(prep, e);
@@ -153,7 +154,8 @@ fn across(prep: &Prepared, e: u32, t: u32) -> Option<u32> {
 
 /// Grows the charts of `prep` (see the module doc); `target_m` is the
 /// target edge length. Charts that fail the flattening checks shrink.
-pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits) -> Charts {
+/// The growth needs no edge plans, so it can run beside their planning.
+pub fn grow(prep: &Prepared, target_m: f64, lim: ChartLimits) -> Charts {
     use rayon::prelude::*;
     let tris = &prep.mesh.triangles;
     let nt = tris.len();
@@ -163,7 +165,7 @@ pub fn grow(prep: &Prepared, plans: &[EdgePlan], target_m: f64, lim: ChartLimits
     }
     let smooth: Vec<bool> = (0..ne)
         .into_par_iter()
-        .map(|e| smooth_edge(prep, plans, e))
+        .map(|e| smooth_edge(prep, e))
         .collect();
     let fnorm: Vec<DVec3> = tris
         .par_iter()
@@ -1477,7 +1479,6 @@ mod tests {
 #[cfg(test)]
 mod mesh_tests {
     use super::*;
-    use crate::adaptive::plan_edge;
     use crate::normals::{edge_data, prepare, NormalSource};
     use crate::{subdivide, Scheme, SubdivOptions};
     use glam::Vec3;
@@ -1641,16 +1642,13 @@ mod mesh_tests {
         let prep = prepare(&m, NormalSource::Auto, 40f64.to_radians());
         assert_eq!(prep.stats.crease_edges, 12 * 6);
         let target = 0.1;
-        let plans: Vec<_> = (0..prep.edges.edges.len())
-            .map(|e| plan_edge(Scheme::Arc, &edge_data(&prep, e), target))
-            .collect();
         // A cone wide enough to reach over the 90° creases if they were
         // not borders.
         let lim = ChartLimits {
             cone_rad: 100f64.to_radians(),
             ..ChartLimits::default()
         };
-        let charts = grow(&prep, &plans, target, lim);
+        let charts = grow(&prep, target, lim);
         let mut multi = 0;
         for c in 0..charts.len() {
             let ch = charts.chart(c);

@@ -30,6 +30,7 @@ pub mod chart;
 pub mod linear;
 pub mod loop_scheme;
 pub mod normals;
+pub mod ordered;
 pub mod phong;
 pub mod pn;
 pub mod pn_aen;
