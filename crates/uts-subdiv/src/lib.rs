@@ -13,7 +13,8 @@
 //!   closed output and an open one keeps its boundary loops;
 //! - the triangle count stays near the ideal count (19) of the output's
 //!   area, since interior points form a near-equilateral lattice;
-//! - the output bytes do not depend on the thread count.
+//! - the output bytes do not depend on the thread count (chunks are
+//!   tessellated in parallel and appended in order, [`ordered`]).
 //!
 //! Schemes ([`Scheme`]): [`linear`] (flat baseline), [`pn`] (Vlachos 2001),
 //! [`pn_aen`] (McDonald and Kilgard 2010), [`phong`] (Boubekeur and Alexa
