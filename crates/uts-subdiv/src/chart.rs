@@ -47,6 +47,7 @@ use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use crate::adaptive::EdgePlan;
+use crate::band::Band;
 use crate::buckets::Buckets;
 use crate::normals::Prepared;
 use crate::tessellate::{refine, Tess, INSET, LAYER_GAP, MIN_SEPARATION};
@@ -1041,6 +1042,9 @@ struct Core {
     /// Per interior point: all six cells around it are core cells (so it
     /// is not in the CDT).
     interior: Vec<bool>,
+    /// Per interior point: bit `d` set when the cell between its
+    /// neighbours `d` and `d + 1` is a core cell.
+    mask: Vec<u8>,
     interior_count: usize,
     /// Core cells, corners as interior point numbers, counter-clockwise.
     cells: Vec<[u32; 3]>,
@@ -1088,6 +1092,7 @@ impl Core {
             nb: vec![[u32::MAX; 6]; n],
             ok: vec![0; n],
             interior: vec![false; n],
+            mask: vec![0; n],
             interior_count: 0,
             cells: Vec::new(),
         };
@@ -1109,6 +1114,10 @@ impl Core {
                 continue;
             }
             let around = [0, 1, 2, 3, 4, 5].map(|d| core.cell_core(k as u32, d));
+            core.mask[k] = around
+                .iter()
+                .enumerate()
+                .fold(0u8, |m, (d, &c)| m | ((c as u8) << d));
             let all = around.iter().all(|&c| c);
             core.interior[k] = all;
             core.interior_count += all as usize;
@@ -1228,6 +1237,17 @@ fn tessellate_with_core(
         if !core.interior[k] {
             *l = bu + sp.len() as u32;
             sp.push(k as u32);
+        }
+    }
+    if tessellate_band(
+        ring, ring_p, p2, tag, x3, core, map, target_m, &sp, &mut local, out,
+    ) {
+        return true;
+    }
+    out.reset();
+    for (k, l) in local.iter_mut().enumerate() {
+        if core.interior[k] {
+            *l = u32::MAX;
         }
     }
     // Three helper vertices far outside first (CDT vertices 0..3), so that
@@ -1353,18 +1373,318 @@ fn tessellate_with_core(
     ) {
         return false;
     }
-    // The core's inner points after the CDT's (and its refinement's), then
-    // its cells.
-    for k in 0..p2.len() {
-        if core.interior[k] {
-            local[k] = (b + out.interior_p.len()) as u32;
+    append_core(b, x3, core, &[], &mut local, out);
+    true
+}
+
+/// The core's inner points after the band's (and its refinement's), then
+/// its cells.
+///
+/// `gone` (empty, or one flag per interior point) marks the points of
+/// core components that went to the band: their cells are left out.
+fn append_core(
+    b: usize,
+    x3: &[(DVec3, DVec3)],
+    core: &Core,
+    gone: &[bool],
+    local: &mut [u32],
+    out: &mut Tess,
+) {
+    let gone_at = |k: usize| gone.get(k).copied().unwrap_or(false);
+    for (k, l) in local.iter_mut().enumerate() {
+        if core.interior[k] && !gone_at(k) {
+            *l = (b + out.interior_p.len()) as u32;
             let (x, n) = x3[k];
             out.interior_p.push(x);
             out.interior_n.push(n);
         }
     }
-    out.triangles
-        .extend(core.cells.iter().map(|c| c.map(|k| local[k as usize])));
+    out.triangles.extend(
+        core.cells
+            .iter()
+            .filter(|c| !gone_at(c[0] as usize))
+            .map(|c| c.map(|k| local[k as usize])),
+    );
+}
+
+/// [`tessellate_with_core`]'s band (the points outside the core and on
+/// its border) triangulated by [`Band`]: the ring and the core's border
+/// zipped, the other points inserted, then the refinement of
+/// [`crate::tessellate::refine`] (longest mapped chord first, ties by
+/// vertex ids). The same constrained Delaunay triangulation as the CDT
+/// path up to co-circular ties. False (and the CDT path runs) when the
+/// core's border is not one simple loop or a [`Band`] step fails.
+#[allow(clippy::too_many_arguments)]
+fn tessellate_band(
+    ring: &Ring2,
+    ring_p: &[DVec3],
+    p2: &[DVec2],
+    tag: &[Option<(i64, i64)>],
+    x3: &[(DVec3, DVec3)],
+    core: &Core,
+    map: &dyn Fn(DVec2) -> (DVec3, DVec3),
+    target_m: f64,
+    sp: &[u32],
+    local: &mut [u32],
+    out: &mut Tess,
+) -> bool {
+    use std::collections::BinaryHeap;
+    let b = ring.len();
+    let bu = b as u32;
+    let h = core.frame.h;
+    let mut pos: Vec<DVec2> = Vec::with_capacity(b + 2 * sp.len() + 16);
+    pos.extend_from_slice(&ring.p);
+    // The core's border, counter-clockwise around the core (an edge with
+    // a core cell on its left only), traced as the band's boundary: at a
+    // point where the core touches itself (two border edges out), the
+    // edge out after the band's fan around it, so the loop visits it
+    // twice without crossing itself.
+    let core_cell = |k: u32, c: usize| core.mask[k as usize] & (1 << (c % 6)) != 0;
+    let mut n_out = 0usize;
+    let mut first = (u32::MAX, 0usize);
+    for (s, &k) in sp.iter().enumerate() {
+        let mut p = p2[k as usize];
+        let t = tag[k as usize];
+        let (i, j) = t.unwrap_or((k as i64, 1 << 40));
+        p += jitter(i, j) * (JITTER * h);
+        pos.push(p);
+        if t.is_none() {
+            continue;
+        }
+        for d in 0..6 {
+            if core_cell(k, d) && !core_cell(k, d + 5) {
+                n_out += 1;
+                if first.0 == u32::MAX {
+                    first = (s as u32, d);
+                }
+            }
+        }
+    }
+    if n_out < 3 {
+        return false;
+    }
+    // Every loop; `seen[s]` bit `f`: border edge `f` out of `sp[s]` traced.
+    let mut seen = vec![0u8; sp.len()];
+    let mut loops: Vec<Vec<u32>> = Vec::new();
+    let mut traced = 0usize;
+    let mut start = first;
+    loop {
+        let mut lp: Vec<u32> = Vec::new();
+        let (mut s, mut f) = start;
+        loop {
+            let k = sp[s as usize];
+            lp.push(bu + s);
+            seen[s as usize] |= 1 << f;
+            traced += 1;
+            let w = core.nb[k as usize][f];
+            let lw = local[w as usize];
+            if lw == u32::MAX || traced > n_out {
+                return false;
+            }
+            // At w, the edge back to k has direction f + 3 and the band's
+            // cell on its left; the band's fan runs counter-clockwise from
+            // there to the first core cell, whose first edge is the next
+            // border edge.
+            let mut c = f + 3;
+            let mut steps = 0;
+            while !core_cell(w, c) {
+                c += 1;
+                steps += 1;
+                if steps > 6 {
+                    return false;
+                }
+            }
+            s = lw - bu;
+            f = c % 6;
+            if (s, f) == start {
+                break;
+            }
+        }
+        loops.push(lp);
+        if traced == n_out {
+            break;
+        }
+        // The next untraced border edge.
+        let mut next = None;
+        'find: for (s, &k) in sp.iter().enumerate() {
+            if tag[k as usize].is_none() {
+                continue;
+            }
+            for d in 0..6 {
+                if core_cell(k, d) && !core_cell(k, d + 5) && seen[s] & (1 << d) == 0 {
+                    next = Some((s as u32, d));
+                    break 'find;
+                }
+            }
+        }
+        match next {
+            Some(st) => start = st,
+            None => return false,
+        }
+    }
+    // Several loops: the core's components other than the one with the
+    // largest loop go to the band (their points inserted like the
+    // others); a hole in the core (a clockwise loop) is not handled.
+    let area = |lp: &[u32]| -> f64 {
+        let n = lp.len();
+        (0..n)
+            .map(|a| pos[lp[a] as usize].perp_dot(pos[lp[(a + 1) % n] as usize]))
+            .sum::<f64>()
+    };
+    let mut main = 0;
+    let mut best = f64::NEG_INFINITY;
+    for (li, lp) in loops.iter().enumerate() {
+        let a = area(lp);
+        if a <= 0.0 {
+            return false;
+        }
+        if a > best {
+            best = a;
+            main = li;
+        }
+    }
+    // Interior points of the demoted components, band vertices after sp.
+    let mut demoted: Vec<u32> = Vec::new();
+    let mut gone = vec![false; if loops.len() > 1 { p2.len() } else { 0 }];
+    if loops.len() > 1 {
+        let mut queue: Vec<u32> = Vec::new();
+        for (li, lp) in loops.iter().enumerate() {
+            if li == main {
+                continue;
+            }
+            for &v in lp {
+                let k = sp[(v - bu) as usize];
+                if !gone[k as usize] {
+                    gone[k as usize] = true;
+                    queue.push(k);
+                }
+            }
+        }
+        while let Some(k) = queue.pop() {
+            let m = core.mask[k as usize];
+            for d in 0..6 {
+                // Edge d borders cells d and d - 1.
+                if m & (1 << d) != 0 || m & (1 << ((d + 5) % 6)) != 0 {
+                    let w = core.nb[k as usize][d];
+                    if w != u32::MAX && !gone[w as usize] {
+                        gone[w as usize] = true;
+                        queue.push(w);
+                    }
+                }
+            }
+        }
+        for k in 0..p2.len() {
+            if gone[k] && core.interior[k] {
+                local[k] = bu + (sp.len() + demoted.len()) as u32;
+                demoted.push(k as u32);
+                let (i, j) = tag[k].unwrap_or((k as i64, 1 << 40));
+                pos.push(p2[k] + jitter(i, j) * (JITTER * h));
+            }
+        }
+    }
+    let inner = &loops[main];
+    let outer: Vec<u32> = (0..bu).collect();
+    let Some(mut band) = Band::new(pos, &outer, inner) else {
+        return false;
+    };
+    let mut last = u32::MAX;
+    for (s, &k) in sp.iter().chain(demoted.iter()).enumerate() {
+        let (x, n) = x3[k as usize];
+        out.interior_p.push(x);
+        out.interior_n.push(n);
+        let v = bu + s as u32;
+        if band.has(v) {
+            continue;
+        }
+        let mut near = last;
+        if tag[k as usize].is_some() {
+            for &m in &core.nb[k as usize] {
+                if m != u32::MAX {
+                    let lm = local[m as usize];
+                    if lm != u32::MAX && band.has(lm) {
+                        near = lm;
+                        break;
+                    }
+                }
+            }
+        }
+        if !band.insert(v, near) {
+            return false;
+        }
+        last = v;
+    }
+    // The refinement.
+    #[derive(PartialEq)]
+    struct Long(f64, u32, u32);
+    impl Eq for Long {}
+    impl PartialOrd for Long {
+        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+            Some(self.cmp(o))
+        }
+    }
+    impl Ord for Long {
+        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+            self.0
+                .total_cmp(&o.0)
+                .then(o.1.cmp(&self.1))
+                .then(o.2.cmp(&self.2))
+        }
+    }
+    let pos3 = |i: u32, out: &Tess| -> DVec3 {
+        let i = i as usize;
+        if i < b {
+            ring_p[i]
+        } else {
+            out.interior_p[i - b]
+        }
+    };
+    let mut heap = BinaryHeap::new();
+    band.interior_edges(|x, y| {
+        let (i, j) = (x.min(y), x.max(y));
+        let l = pos3(i, out).distance(pos3(j, out));
+        if l > target_m {
+            heap.push(Long(l, i, j));
+        }
+    });
+    let cap = 8 * (3 + b + sp.len() + core.interior_count) + 64;
+    while let Some(Long(_, i, j)) = heap.pop() {
+        let (v, m) = match band.split_edge(i, j) {
+            Err(()) => return false,
+            Ok(None) => continue,
+            Ok(Some(vm)) => vm,
+        };
+        out.fixups += 1;
+        if out.fixups > cap {
+            return false;
+        }
+        let (x, n) = map(m);
+        out.interior_p.push(x);
+        out.interior_n.push(n);
+        band.neighbours(v, |w| {
+            let l = x.distance(pos3(w, out));
+            if l > target_m {
+                heap.push(Long(l, v.min(w), v.max(w)));
+            }
+        });
+    }
+    let kept_cells = if gone.is_empty() {
+        core.cells.len()
+    } else {
+        core.cells.iter().filter(|c| !gone[c[0] as usize]).count()
+    };
+    let interior = band.p.len() - b + core.interior_count - demoted.len();
+    if band.tri.len() + kept_cells != b + 2 * interior - 2 {
+        return false;
+    }
+    // Every edge within the target (the heap saw every edge it made; this
+    // guards the vertices with two fans).
+    let mut long = false;
+    band.interior_edges(|x, y| long |= pos3(x, out).distance(pos3(y, out)) > target_m);
+    if long {
+        return false;
+    }
+    out.triangles.extend_from_slice(&band.tri);
+    append_core(b, x3, core, &gone, local, out);
     true
 }
 

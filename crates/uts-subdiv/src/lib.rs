@@ -25,6 +25,7 @@
 
 pub mod adaptive;
 pub mod arc;
+pub(crate) mod band;
 pub mod buckets;
 pub mod chart;
 pub mod linear;
