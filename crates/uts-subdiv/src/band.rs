@@ -86,11 +86,22 @@ impl Band {
             if nb < 3 || ic.len() < 3 {
                 return None;
             }
-            let zipped = [false, true].iter().any(|&bal| {
-                [0, nb / 3, (2 * nb) / 3]
-                    .iter()
-                    .any(|&off| band.zip(oc, ic, off, bal, &mut next_edge))
-            });
+            // More tries (the balanced rule, other starts) in later passes.
+            let tries: &[(bool, usize)] = match pass {
+                0 => &[(false, 0)],
+                1 => &[(false, 0), (false, nb / 2), (true, 0)],
+                _ => &[
+                    (false, 0),
+                    (false, nb / 3),
+                    (false, (2 * nb) / 3),
+                    (true, 0),
+                    (true, nb / 3),
+                    (true, (2 * nb) / 3),
+                ],
+            };
+            let zipped = tries
+                .iter()
+                .any(|&(bal, off)| band.zip(oc, ic, off, bal, &mut next_edge));
             if zipped {
                 break;
             }

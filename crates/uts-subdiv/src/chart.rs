@@ -35,10 +35,15 @@
 //! [`crate::tessellate`] (longest mapped 3D edge first, midpoint insertion)
 //! until every chord is within the target. The lattice's *core* (cells
 //! whose three corners were kept and whose mapped edges are within the
-//! target) is triangulated directly, cell by cell; only the other points
-//! and the core's border points go through the CDT, with the core's
-//! border as constraints (about two thirds of a chart's points skip the
-//! CDT on spot and the bunny). A 2D point maps to 3D through
+//! target) is triangulated directly, cell by cell; the other points and
+//! the core's border points (the *band* between the ring and the core)
+//! are triangulated by [`crate::band`]: the ring and the core's border
+//! zipped, Lawson flips to the constrained Delaunay triangulation, the
+//! other band points inserted, and the refinement there. Where the core's
+//! border is not one loop (a hole in the core) or a band step fails, they
+//! go through spade's CDT instead, with the core's border as constraints
+//! (about two thirds of a chart's points skip both on spot and the
+//! bunny). A 2D point maps to 3D through
 //! the projected triangle that contains it: its barycentrics there, in
 //! that triangle's scheme patch (patches agree on the smooth edges between
 //! them, so the surface is continuous).
@@ -1109,11 +1114,30 @@ impl Core {
             core.nb[k] = nb;
             core.ok[k] = ok;
         }
+        // Each point's cell above its +u edge (bit 0) and below it (bit 1);
+        // the six cells around a point are these of it and its neighbours.
+        let mut ud = vec![0u8; n];
+        for (k, t) in tag.iter().enumerate() {
+            if t.is_some() {
+                ud[k] =
+                    core.cell_core(k as u32, 0) as u8 | (core.cell_core(k as u32, 5) as u8) << 1;
+            }
+        }
+        let bit = |m: u32, b: u8| m != u32::MAX && ud[m as usize] & b != 0;
         for (k, t) in tag.iter().enumerate() {
             if t.is_none() {
                 continue;
             }
-            let around = [0, 1, 2, 3, 4, 5].map(|d| core.cell_core(k as u32, d));
+            let nb = core.nb[k];
+            let kk = k as u32;
+            let around = [
+                bit(kk, 1),
+                bit(nb[2], 2),
+                bit(nb[3], 1),
+                bit(nb[3], 2),
+                bit(nb[4], 1),
+                bit(kk, 2),
+            ];
             core.mask[k] = around
                 .iter()
                 .enumerate()
