@@ -17,7 +17,9 @@
 //! positive triangle, a point on a loop edge or outside every triangle)
 //! returns failure and the caller uses the general CDT.
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
+
+use crate::tessellate::Tess;
 use robust::{incircle, orient2d, Coord};
 
 const NONE: u32 = u32::MAX;
@@ -113,9 +115,9 @@ impl Band {
         band.nbr = vec![[NONE; 3]; nt];
         if ears.is_empty() {
             // The zip alone: a cycle of triangles.
-            for t in 0..nt {
+            for (t, &e) in next_edge.iter().enumerate().take(nt) {
                 let u = (t + 1) % nt;
-                band.nbr[t][next_edge[t] as usize] = u as u32;
+                band.nbr[t][e as usize] = u as u32;
                 band.nbr[u][2] = t as u32;
             }
         } else {
@@ -125,25 +127,7 @@ impl Band {
         for t in 0..nt {
             band.touch(t as u32);
         }
-        // Lawson flips to the constrained Delaunay triangulation.
-        for t in 0..nt as u32 {
-            for k in 0..3u8 {
-                let n = band.nbr[t as usize][k as usize];
-                if n != NONE && n > t {
-                    band.stack.push((t, k));
-                }
-            }
-        }
-        let mut budget = 64 * nt + 1024;
-        while let Some((t, k)) = band.stack.pop() {
-            if budget == 0 {
-                return None;
-            }
-            budget -= 1;
-            if let Some((t, u)) = band.flip_if_illegal(t, k as usize) {
-                band.stack.extend([(t, 0), (t, 2), (u, 0), (u, 1)]);
-            }
-        }
+        band.flip_to_delaunay().then_some(())?;
         Some(band)
     }
 
@@ -311,36 +295,183 @@ impl Band {
         true
     }
 
+    /// The star of `outer` (counter-clockwise, convex where it matters)
+    /// from vertex `centre` inside it, made Delaunay; None when a star
+    /// triangle is not counter-clockwise.
+    pub fn star(p: Vec<DVec2>, outer: &[u32], centre: u32) -> Option<Band> {
+        let nb = outer.len();
+        if nb < 3 {
+            return None;
+        }
+        let nv = p.len();
+        let mut band = Band {
+            p,
+            tri: Vec::with_capacity(3 * nv),
+            nbr: vec![[NONE; 3]; nb],
+            vtri: vec![NONE; nv],
+            stack: Vec::new(),
+        };
+        let pc = c(band.p[centre as usize]);
+        for i in 0..nb {
+            let (o, on) = (outer[i], outer[(i + 1) % nb]);
+            if orient2d(c(band.p[o as usize]), c(band.p[on as usize]), pc) <= 0.0 {
+                return None;
+            }
+            band.tri.push([o, on, centre]);
+        }
+        for t in 0..nb {
+            let u = (t + 1) % nb;
+            band.nbr[t][1] = u as u32;
+            band.nbr[u][2] = t as u32;
+        }
+        for t in 0..nb {
+            band.touch(t as u32);
+        }
+        band.flip_to_delaunay().then_some(band)
+    }
+
+    /// Lawson flips of every interior edge to the constrained Delaunay
+    /// triangulation; false when a (generous) flip budget runs out.
+    fn flip_to_delaunay(&mut self) -> bool {
+        let nt = self.tri.len();
+        for t in 0..nt as u32 {
+            for k in 0..3u8 {
+                let n = self.nbr[t as usize][k as usize];
+                if n != NONE && n > t {
+                    self.stack.push((t, k));
+                }
+            }
+        }
+        let mut budget = 64 * nt + 1024;
+        while let Some((t, k)) = self.stack.pop() {
+            if budget == 0 {
+                self.stack.clear();
+                return false;
+            }
+            budget -= 1;
+            if let Some((t, u)) = self.flip_if_illegal(t, k as usize) {
+                self.stack.extend([(t, 0), (t, 2), (u, 0), (u, 1)]);
+            }
+        }
+        true
+    }
+
+    /// The refinement of [`crate::tessellate`]: the longest interior edge
+    /// whose mapped chord is over `target_m` (ties by vertex ids) gets its
+    /// midpoint, one at a time, and only the new point's edges are
+    /// measured next. Vertex `i < b` lies at `ring_p[i]` in 3D, the others
+    /// at `out.interior_p[i - b]`; `add` appends a new point's data to
+    /// `out` from its 2D position. False when more than `cap` points go
+    /// in, a split fails, or an edge is left over the target.
+    pub fn refine(
+        &mut self,
+        b: usize,
+        ring_p: &[DVec3],
+        target_m: f64,
+        cap: usize,
+        out: &mut Tess,
+        add: &mut dyn FnMut(DVec2, &mut Tess),
+    ) -> bool {
+        use std::collections::BinaryHeap;
+        #[derive(PartialEq)]
+        struct Long(f64, u32, u32);
+        impl Eq for Long {}
+        impl PartialOrd for Long {
+            fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+                Some(self.cmp(o))
+            }
+        }
+        impl Ord for Long {
+            fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+                self.0
+                    .total_cmp(&o.0)
+                    .then(o.1.cmp(&self.1))
+                    .then(o.2.cmp(&self.2))
+            }
+        }
+        let pos3 = |i: u32, out: &Tess| -> DVec3 {
+            let i = i as usize;
+            if i < b {
+                ring_p[i]
+            } else {
+                out.interior_p[i - b]
+            }
+        };
+        let mut heap = BinaryHeap::new();
+        self.interior_edges(|x, y| {
+            let (i, j) = (x.min(y), x.max(y));
+            let l = pos3(i, out).distance(pos3(j, out));
+            if l > target_m {
+                heap.push(Long(l, i, j));
+            }
+        });
+        while let Some(Long(_, i, j)) = heap.pop() {
+            let (v, m) = match self.split_edge(i, j) {
+                Err(()) => return false,
+                Ok(None) => continue,
+                Ok(Some(vm)) => vm,
+            };
+            out.fixups += 1;
+            if out.fixups > cap {
+                return false;
+            }
+            add(m, out);
+            let x = pos3(v, out);
+            self.neighbours(v, |w| {
+                let l = x.distance(pos3(w, out));
+                if l > target_m {
+                    heap.push(Long(l, v.min(w), v.max(w)));
+                }
+            });
+        }
+        // Every edge within the target (the heap saw every edge it made;
+        // this guards the vertices with two fans).
+        let mut long = false;
+        self.interior_edges(|x, y| long |= pos3(x, out).distance(pos3(y, out)) > target_m);
+        !long
+    }
+
     /// Neighbour links from the triangles' vertex pairs (each interior
     /// edge in exactly two triangles); None when a pair is in more.
     fn link_by_sort(&mut self) -> Option<()> {
         let nt = self.tri.len();
-        // Neighbours: the two half-edges of each vertex pair.
-        let mut half: Vec<(u64, u32)> = Vec::with_capacity(3 * nt);
+        // Half-edges bucketed by their lower vertex (a counting sort),
+        // then paired by the upper one within each bucket.
+        let nv = self.p.len();
+        let mut start = vec![0u32; nv + 1];
+        for v in &self.tri {
+            for k in 0..3 {
+                start[v[k].min(v[(k + 1) % 3]) as usize + 1] += 1;
+            }
+        }
+        for x in 0..nv {
+            start[x + 1] += start[x];
+        }
+        let mut fill = start.clone();
+        let mut half = vec![(0u32, 0u32); 3 * nt];
         for (t, v) in self.tri.iter().enumerate() {
             for k in 0..3 {
                 let (a, b) = (v[k], v[(k + 1) % 3]);
-                let key = ((a.min(b) as u64) << 32) | a.max(b) as u64;
-                half.push((key, (t as u32) << 2 | k as u32));
+                let slot = &mut fill[a.min(b) as usize];
+                half[*slot as usize] = (a.max(b), (t as u32) << 2 | k as u32);
+                *slot += 1;
             }
         }
-        half.sort_unstable();
-        let mut h = 0;
-        while h < half.len() {
-            let mut e = h + 1;
-            while e < half.len() && half[e].0 == half[h].0 {
-                e += 1;
-            }
-            match e - h {
-                1 => {}
-                2 => {
-                    let (x, y) = (half[h].1, half[h + 1].1);
-                    self.nbr[(x >> 2) as usize][(x & 3) as usize] = y >> 2;
-                    self.nbr[(y >> 2) as usize][(y & 3) as usize] = x >> 2;
+        for x in 0..nv {
+            let bucket = &half[start[x] as usize..start[x + 1] as usize];
+            for (e, &(hi, id)) in bucket.iter().enumerate() {
+                let mut same = bucket
+                    .iter()
+                    .enumerate()
+                    .filter(|&(f, h)| f != e && h.0 == hi);
+                let Some((_, &(_, other))) = same.next() else {
+                    continue;
+                };
+                if same.next().is_some() {
+                    return None;
                 }
-                _ => return None,
+                self.nbr[(id >> 2) as usize][(id & 3) as usize] = other >> 2;
             }
-            h = e;
         }
         Some(())
     }

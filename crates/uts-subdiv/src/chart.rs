@@ -1452,7 +1452,6 @@ fn tessellate_band(
     local: &mut [u32],
     out: &mut Tess,
 ) -> bool {
-    use std::collections::BinaryHeap;
     let b = ring.len();
     let bu = b as u32;
     let h = core.frame.h;
@@ -1637,59 +1636,14 @@ fn tessellate_band(
         }
         last = v;
     }
-    // The refinement.
-    #[derive(PartialEq)]
-    struct Long(f64, u32, u32);
-    impl Eq for Long {}
-    impl PartialOrd for Long {
-        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    impl Ord for Long {
-        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-            self.0
-                .total_cmp(&o.0)
-                .then(o.1.cmp(&self.1))
-                .then(o.2.cmp(&self.2))
-        }
-    }
-    let pos3 = |i: u32, out: &Tess| -> DVec3 {
-        let i = i as usize;
-        if i < b {
-            ring_p[i]
-        } else {
-            out.interior_p[i - b]
-        }
-    };
-    let mut heap = BinaryHeap::new();
-    band.interior_edges(|x, y| {
-        let (i, j) = (x.min(y), x.max(y));
-        let l = pos3(i, out).distance(pos3(j, out));
-        if l > target_m {
-            heap.push(Long(l, i, j));
-        }
-    });
     let cap = 8 * (3 + b + sp.len() + core.interior_count) + 64;
-    while let Some(Long(_, i, j)) = heap.pop() {
-        let (v, m) = match band.split_edge(i, j) {
-            Err(()) => return false,
-            Ok(None) => continue,
-            Ok(Some(vm)) => vm,
-        };
-        out.fixups += 1;
-        if out.fixups > cap {
-            return false;
-        }
+    let mut add = |m: DVec2, out: &mut Tess| {
         let (x, n) = map(m);
         out.interior_p.push(x);
         out.interior_n.push(n);
-        band.neighbours(v, |w| {
-            let l = x.distance(pos3(w, out));
-            if l > target_m {
-                heap.push(Long(l, v.min(w), v.max(w)));
-            }
-        });
+    };
+    if !band.refine(b, ring_p, target_m, cap, out, &mut add) {
+        return false;
     }
     let kept_cells = if gone.is_empty() {
         core.cells.len()
@@ -1698,13 +1652,6 @@ fn tessellate_band(
     };
     let interior = band.p.len() - b + core.interior_count - demoted.len();
     if band.tri.len() + kept_cells != b + 2 * interior - 2 {
-        return false;
-    }
-    // Every edge within the target (the heap saw every edge it made; this
-    // guards the vertices with two fans).
-    let mut long = false;
-    band.interior_edges(|x, y| long |= pos3(x, out).distance(pos3(y, out)) > target_m);
-    if long {
         return false;
     }
     out.triangles.extend_from_slice(&band.tri);

@@ -30,6 +30,8 @@
 use glam::{DVec2, DVec3};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
+use crate::band::Band;
+
 /// Gap between the boundary layer and the lattice, in lattice spacings.
 pub const INSET: f64 = 0.7;
 /// A layer point is kept when it is at least this share of its own offset
@@ -432,6 +434,20 @@ fn delaunay(
         out.interior.push(flat.bary(p));
     });
     let n0 = pts.len();
+    // The band's insertions cost more per point than spade's bulk load,
+    // which wins where the lattice is large beside the ring.
+    if n0 > b && n0 - b <= BAND_MAX_INTERIOR_PER_RING * b {
+        for bc in &out.interior {
+            out.interior_p.push(eval(*bc));
+        }
+        if delaunay_band(flat, b, &pts, ring_p, eval, target_m, out) {
+            return true;
+        }
+        out.interior.truncate(n0 - b);
+        out.interior_p.clear();
+        out.triangles.clear();
+        out.fixups = 0;
+    }
     let cons: Vec<[usize; 2]> = (0..b).map(|r| [r, (r + 1) % b]).collect();
     let mut conflict = false;
     let Ok(mut cdt) =
@@ -448,6 +464,55 @@ fn delaunay(
         out.interior_p.push(eval(*bc));
     }
     refine_sequential(flat, counts, b, ring_p, eval, target_m, &mut cdt, out)
+}
+
+/// Most interior points per ring point for which [`delaunay`] uses
+/// [`Band`] (measured: box-khronos, whose large triangles hold many times
+/// their ring points, is slower through the band).
+const BAND_MAX_INTERIOR_PER_RING: usize = 2;
+
+/// [`delaunay`] by [`Band`] (the triangle is convex): the star of the ring
+/// from the first interior point, Lawson flips, the other interior points
+/// inserted, then [`Band::refine`]. The same constrained Delaunay
+/// triangulation up to co-circular ties. `pts`: the ring's and the
+/// interior points' 2D positions; `out` holds the interior points'
+/// barycentrics and 3D positions. False (and spade's CDT runs) when a
+/// step fails.
+fn delaunay_band(
+    flat: &Flat,
+    b: usize,
+    pts: &[Point2<f64>],
+    ring_p: &[DVec3],
+    eval: &dyn Fn([f64; 3]) -> DVec3,
+    target_m: f64,
+    out: &mut Tess,
+) -> bool {
+    let p: Vec<DVec2> = pts.iter().map(|q| DVec2::new(q.x, q.y)).collect();
+    let n0 = p.len();
+    let outer: Vec<u32> = (0..b as u32).collect();
+    let Some(mut band) = Band::star(p, &outer, b as u32) else {
+        return false;
+    };
+    for v in b as u32 + 1..n0 as u32 {
+        if !band.insert(v, v - 1) {
+            return false;
+        }
+    }
+    let cap = 8 * n0 + 64;
+    let mut add = |m: DVec2, out: &mut Tess| {
+        let bc = flat.bary(m);
+        out.interior.push(bc);
+        out.interior_p.push(eval(bc));
+    };
+    if !band.refine(b, ring_p, target_m, cap, out, &mut add) {
+        return false;
+    }
+    let interior = band.p.len() - b;
+    if band.tri.len() != b + 2 * interior - 2 {
+        return false;
+    }
+    out.triangles.extend_from_slice(&band.tri);
+    true
 }
 
 /// Greedy refinement: the longest edge over the target (by its mapped 3D
