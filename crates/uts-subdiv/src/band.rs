@@ -47,7 +47,7 @@ impl Band {
     /// Zips `outer` (counter-clockwise, the band on its left) and `inner`
     /// (counter-clockwise around the hole, the band on its right) and
     /// makes the result Delaunay; None when a zip step fails.
-    pub fn new(p: Vec<DVec2>, outer: &[u32], inner: &[u32]) -> Option<Band> {
+    pub fn new(p: Vec<DVec2>, outer: &[u32], inner: &[u32], holes: &[&[u32]]) -> Option<Band> {
         let (nb, nm) = (outer.len(), inner.len());
         if nb < 3 || nm < 3 {
             return None;
@@ -110,6 +110,22 @@ impl Band {
             if pass == 2 {
                 return None;
             }
+        }
+        // Holes of the core (the band on the loop's right, inside it): ear
+        // clipping to the last triangle.
+        for h in holes {
+            let mut xh: Vec<(f64, u32)> = h.iter().map(|&v| (band.p[v as usize].x, v)).collect();
+            xh.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let left = band.clip_ears(h, false, -1.0, &xh, &mut ears);
+            let [a, b, d] = left[..] else {
+                return None;
+            };
+            let t = [a, d, b];
+            let q = t.map(|v| c(band.p[v as usize]));
+            if orient2d(q[0], q[1], q[2]) <= 0.0 {
+                return None;
+            }
+            ears.push(t);
         }
         let nt = band.tri.len() + ears.len();
         band.nbr = vec![[NONE; 3]; nt];
@@ -816,6 +832,45 @@ mod tests {
             * 0.5
     }
 
+    /// A hole of the core (clockwise, an L shape) is clipped into ears
+    /// beside the zip of the ring and the core's outer border.
+    #[test]
+    fn core_holes_are_triangulated_by_ears() {
+        let outer_p = polyline(&[(0.0, 0.0), (12.0, 0.0), (12.0, 12.0), (0.0, 12.0)], 1.0);
+        let inner_p = polyline(&[(2.0, 2.0), (10.0, 2.0), (10.0, 10.0), (2.0, 10.0)], 1.0);
+        // Clockwise: the hole's region on the loop's right.
+        let hole_p = polyline(
+            &[
+                (4.0, 4.0),
+                (4.0, 8.0),
+                (5.0, 8.0),
+                (5.0, 5.0),
+                (8.0, 5.0),
+                (8.0, 4.0),
+            ],
+            2.0,
+        );
+        let (ao, ai, ah) = (shoelace(&outer_p), shoelace(&inner_p), shoelace(&hole_p));
+        assert!(ah < 0.0);
+        let mut p = outer_p.clone();
+        p.extend_from_slice(&inner_p);
+        let n0 = p.len() as u32;
+        p.extend_from_slice(&hole_p);
+        let outer: Vec<u32> = (0..outer_p.len() as u32).collect();
+        let inner: Vec<u32> = (outer_p.len() as u32..n0).collect();
+        let hole: Vec<u32> = (n0..p.len() as u32).collect();
+        let band = Band::new(p, &outer, &inner, &[&hole]).expect("band with a hole");
+        let mut area = 0.0;
+        for t in &band.tri {
+            let [a, b, c] = t.map(|v| band.p[v as usize]);
+            let a2 = (b - a).perp_dot(c - a);
+            assert!(a2 > 0.0);
+            area += 0.5 * a2;
+        }
+        assert!((area - (ao - ai - ah)).abs() < 1e-9, "{area}");
+        assert_eq!(band.tri.len(), outer.len() + inner.len() + hole.len() - 2);
+    }
+
     /// A ring with a narrow spike around a core with a deep slit: the
     /// zip alone fails, the clipped ears make it valid.
     #[test]
@@ -850,7 +905,7 @@ mod tests {
         p.extend_from_slice(&inner_p);
         let outer: Vec<u32> = (0..outer_p.len() as u32).collect();
         let inner: Vec<u32> = (outer_p.len() as u32..p.len() as u32).collect();
-        let band = Band::new(p, &outer, &inner).expect("clipped zip");
+        let band = Band::new(p, &outer, &inner, &[]).expect("clipped zip");
         let mut area = 0.0;
         for t in &band.tri {
             let [a, b, c] = t.map(|v| band.p[v as usize]);
@@ -900,7 +955,7 @@ mod tests {
         ];
         let first = p.len() as u32;
         p.extend(extra);
-        let mut band = Band::new(p, &outer, &inner).expect("zip");
+        let mut band = Band::new(p, &outer, &inner, &[]).expect("zip");
         for v in first..first + 3 {
             assert!(band.insert(v, NONE));
         }

@@ -1556,15 +1556,20 @@ fn tessellate_band(
     };
     let mut main = 0;
     let mut best = f64::NEG_INFINITY;
+    let mut hole = vec![false; loops.len()];
     for (li, lp) in loops.iter().enumerate() {
         let a = area(lp);
-        if a <= 0.0 {
+        if a == 0.0 || a.is_nan() {
             return false;
         }
+        hole[li] = a < 0.0;
         if a > best {
             best = a;
             main = li;
         }
+    }
+    if hole[main] {
+        return false;
     }
     // Interior points of the demoted components, band vertices after sp.
     let mut demoted: Vec<u32> = Vec::new();
@@ -1572,7 +1577,7 @@ fn tessellate_band(
     if loops.len() > 1 {
         let mut queue: Vec<u32> = Vec::new();
         for (li, lp) in loops.iter().enumerate() {
-            if li == main {
+            if li == main || hole[li] {
                 continue;
             }
             for &v in lp {
@@ -1607,7 +1612,20 @@ fn tessellate_band(
     }
     let inner = &loops[main];
     let outer: Vec<u32> = (0..bu).collect();
-    let Some(mut band) = Band::new(pos, &outer, inner) else {
+    // Holes of the main component (a clockwise loop whose points did not
+    // go to the band with a demoted component): triangulated by ears.
+    let holes: Vec<&[u32]> = loops
+        .iter()
+        .enumerate()
+        .filter(|&(li, lp)| {
+            hole[li]
+                && !lp
+                    .iter()
+                    .any(|&v| gone.get(sp[(v - bu) as usize] as usize) == Some(&true))
+        })
+        .map(|(_, lp)| &lp[..])
+        .collect();
+    let Some(mut band) = Band::new(pos, &outer, inner, &holes) else {
         return false;
     };
     let mut last = u32::MAX;
