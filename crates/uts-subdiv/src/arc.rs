@@ -171,12 +171,31 @@ pub fn asin_sum(a: f64, b: f64) -> f64 {
 /// their Taylor polynomials to `x^15` and `x^16` (truncation under
 /// `3e-17`, a fraction of an ulp), else the library's. Plain arithmetic,
 /// so the same bits on every machine, at about a third of `sin_cos`'s cost.
+/// For `|x| <= 0.25` (most arcs of a fine mesh) the polynomials stop at
+/// `x^11` and `x^12`: truncation under `1e-17` relative to `sin x` and
+/// `5e-20` for `cos x`, still a fraction of an ulp, four Horner steps
+/// fewer each.
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() > 0.8 {
         return x.sin_cos();
     }
     let x2 = x * x;
+    if x2 <= 0.0625 {
+        let s = x
+            * (1.0
+                + x2 * (-1.0 / 6.0
+                    + x2 * (1.0 / 120.0
+                        + x2 * (-1.0 / 5040.0
+                            + x2 * (1.0 / 362_880.0 + x2 * (-1.0 / 39_916_800.0))))));
+        let c = 1.0
+            + x2 * (-0.5
+                + x2 * (1.0 / 24.0
+                    + x2 * (-1.0 / 720.0
+                        + x2 * (1.0 / 40_320.0
+                            + x2 * (-1.0 / 3_628_800.0 + x2 * (1.0 / 479_001_600.0))))));
+        return (s, c);
+    }
     let s = x
         * (1.0
             + x2 * (-1.0 / 6.0
@@ -297,6 +316,34 @@ mod tests {
             let x = i as f64 * 1e-3;
             let (s, c) = sin_cos(x);
             let (s0, c0) = x.sin_cos();
+            worst = worst.max((s - s0).abs()).max((c - c0).abs());
+        }
+        assert!(worst < 4e-16, "{worst}");
+    }
+
+    #[test]
+    fn short_polynomials_are_within_an_ulp_of_the_long_ones() {
+        // The long ones (to x^15, x^16) below 0.25, term by term.
+        let long = |x: f64| {
+            let x2 = x * x;
+            let (mut s, mut c, mut ts, mut tc) = (0.0, 0.0, x, 1.0);
+            for k in 0..8 {
+                s += ts;
+                c += tc;
+                let k = k as f64;
+                ts *= -x2 / ((2.0 * k + 2.0) * (2.0 * k + 3.0));
+                tc *= -x2 / ((2.0 * k + 1.0) * (2.0 * k + 2.0));
+            }
+            (s, c + tc)
+        };
+        let mut worst: f64 = 0.0;
+        for i in -2500..=2500 {
+            let x = i as f64 * 1e-4;
+            let (s, c) = sin_cos(x);
+            let (s1, c1) = long(x);
+            let (s0, c0) = x.sin_cos();
+            assert!((s - s1).abs() <= 2.0 * f64::EPSILON * s0.abs(), "{x}");
+            assert!((c - c1).abs() <= 2.0 * f64::EPSILON, "{x}");
             worst = worst.max((s - s0).abs()).max((c - c0).abs());
         }
         assert!(worst < 4e-16, "{worst}");
