@@ -2,9 +2,10 @@
 //! non-manifold edges, winding consistency, connected components, boundary
 //! loops, Euler characteristic.
 //!
-//! Edges are undirected vertex pairs `(a, b)` with `a < b`, found by sorting
-//! the `3 T` directed half-edges, so building is `O(T log T)`, deterministic,
-//! and needs no hash map. Run [`crate::weld::weld_by_position`] first when a
+//! Edges are undirected vertex pairs `(a, b)` with `a < b`, found by
+//! bucketing the `3 T` directed half-edges by `a` (a counting sort) and
+//! sorting each small bucket by `(b, half-edge)`, so building is about
+//! linear in `T`, deterministic, and needs no hash map. Run [`crate::weld::weld_by_position`] first when a
 //! file stores shared positions more than once.
 
 use crate::Mesh;
@@ -74,43 +75,69 @@ impl Edges {
     /// checked here.
     pub fn build(mesh: &Mesh) -> Edges {
         let t_count = mesh.triangles.len();
-        // (a, b, half-edge id) with a < b; half-edge id = 3 t + k.
-        let mut half: Vec<(u32, u32, u32)> = Vec::with_capacity(3 * t_count);
-        for (t, tri) in mesh.triangles.iter().enumerate() {
+        // Half-edges bucketed by their smaller endpoint `a` (a counting
+        // sort, linear), each bucket holding `(b, half-edge id)` with
+        // `b = max`, id = 3 t + k. Scattered in id order and then sorted
+        // within the (small) bucket, this is exactly the order of sorting
+        // all `(a, b, id)` triples.
+        let lo = |tri: &[u32; 3], k: usize| tri[k].min(tri[(k + 1) % 3]);
+        let n_bucket = mesh
+            .triangles
+            .iter()
+            .flat_map(|t| t.iter())
+            .max()
+            .map_or(0, |&m| m as usize + 1);
+        let mut start = vec![0u32; n_bucket + 1];
+        for tri in &mesh.triangles {
             for k in 0..3 {
-                let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                half.push((a.min(b), a.max(b), (3 * t + k) as u32));
+                start[lo(tri, k) as usize + 1] += 1;
             }
         }
-        half.sort_unstable();
+        for i in 0..n_bucket {
+            start[i + 1] += start[i];
+        }
+        let mut fill: Vec<u32> = start[..n_bucket].to_vec();
+        let mut half: Vec<(u32, u32)> = vec![(0, 0); 3 * t_count];
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let a = lo(tri, k) as usize;
+                let b = tri[k].max(tri[(k + 1) % 3]);
+                half[fill[a] as usize] = (b, (3 * t + k) as u32);
+                fill[a] += 1;
+            }
+        }
+        drop(fill);
         let mut edges: Vec<Edge> = Vec::with_capacity(3 * t_count / 2 + 1);
         let mut tri_edges = vec![[u32::MAX; 3]; t_count];
-        let mut i = 0;
-        while i < half.len() {
-            let (a, b, _) = half[i];
-            let mut j = i;
-            let mut e = Edge {
-                v: [a, b],
-                face_count: 0,
-                faces: [u32::MAX; 2],
-                forward_count: 0,
-            };
-            let id = edges.len() as u32;
-            while j < half.len() && half[j].0 == a && half[j].1 == b {
-                let h = half[j].2 as usize;
-                let (t, k) = (h / 3, h % 3);
-                if (e.face_count as usize) < 2 {
-                    e.faces[e.face_count as usize] = t as u32;
+        for a in 0..n_bucket {
+            let bucket = &mut half[start[a] as usize..start[a + 1] as usize];
+            bucket.sort_unstable();
+            let a = a as u32;
+            let mut i = 0;
+            while i < bucket.len() {
+                let b = bucket[i].0;
+                let mut e = Edge {
+                    v: [a, b],
+                    face_count: 0,
+                    faces: [u32::MAX; 2],
+                    forward_count: 0,
+                };
+                let id = edges.len() as u32;
+                while i < bucket.len() && bucket[i].0 == b {
+                    let h = bucket[i].1 as usize;
+                    let (t, k) = (h / 3, h % 3);
+                    if (e.face_count as usize) < 2 {
+                        e.faces[e.face_count as usize] = t as u32;
+                    }
+                    e.face_count += 1;
+                    if mesh.triangles[t][k] == a {
+                        e.forward_count += 1;
+                    }
+                    tri_edges[t][k] = id;
+                    i += 1;
                 }
-                e.face_count += 1;
-                if mesh.triangles[t][k] == a {
-                    e.forward_count += 1;
-                }
-                tri_edges[t][k] = id;
-                j += 1;
+                edges.push(e);
             }
-            edges.push(e);
-            i = j;
         }
         Edges { edges, tri_edges }
     }
@@ -258,6 +285,68 @@ impl Edges {
 mod tests {
     use super::*;
     use crate::procedural;
+
+    /// The former build: one sort of all `(min, max, half-edge)` triples.
+    fn build_by_full_sort(mesh: &Mesh) -> Edges {
+        let t_count = mesh.triangles.len();
+        let mut half: Vec<(u32, u32, u32)> = Vec::new();
+        for (t, tri) in mesh.triangles.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                half.push((a.min(b), a.max(b), (3 * t + k) as u32));
+            }
+        }
+        half.sort_unstable();
+        let mut edges: Vec<Edge> = Vec::new();
+        let mut tri_edges = vec![[u32::MAX; 3]; t_count];
+        for &(a, b, h) in &half {
+            if edges.last().is_none_or(|e| e.v != [a, b]) {
+                edges.push(Edge {
+                    v: [a, b],
+                    face_count: 0,
+                    faces: [u32::MAX; 2],
+                    forward_count: 0,
+                });
+            }
+            let id = edges.len() as u32 - 1;
+            let e = edges.last_mut().unwrap();
+            let (t, k) = (h as usize / 3, h as usize % 3);
+            if e.face_count < 2 {
+                e.faces[e.face_count as usize] = t as u32;
+            }
+            e.face_count += 1;
+            if mesh.triangles[t][k] == a {
+                e.forward_count += 1;
+            }
+            tri_edges[t][k] = id;
+        }
+        Edges { edges, tri_edges }
+    }
+
+    #[test]
+    fn bucketed_build_matches_the_full_sort() {
+        // Closed, open, non-manifold (a fin), repeated and degenerate
+        // triangles, unused vertices, and an empty mesh.
+        let mut fin = procedural::cube();
+        fin.positions.push(glam::Vec3::new(5.0, 5.0, 5.0));
+        fin.positions.push(glam::Vec3::new(6.0, 5.0, 5.0));
+        let [a, b, _] = fin.triangles[0];
+        let n = fin.positions.len() as u32;
+        fin.triangles.push([a, b, n - 1]);
+        fin.triangles.push([b, a, n - 2]);
+        fin.triangles.push(fin.triangles[3]);
+        fin.triangles.push([a, a, b]);
+        for m in [
+            procedural::icosphere(3),
+            procedural::grid(7, 5, 1.0),
+            fin,
+            Mesh::new(vec![glam::Vec3::ZERO; 3], vec![]),
+        ] {
+            let (new, old) = (Edges::build(&m), build_by_full_sort(&m));
+            assert_eq!(new.edges, old.edges);
+            assert_eq!(new.tri_edges, old.tri_edges);
+        }
+    }
 
     #[test]
     fn closed_solids_have_euler_two_and_no_boundary() {

@@ -237,7 +237,9 @@ pub fn subdivide(
             });
         }
     }
-    let input_edges = report::edge_counts(&prep.mesh);
+    // The counts `report::edge_counts(&prep.mesh)` gives, from the adjacency
+    // already built.
+    let input_edges = report::edge_counts_of(&prep.edges);
     let prepare_s = t0.elapsed().as_secs_f64();
     let (mesh, gen) = if opts.scheme == Scheme::Loop {
         loop_scheme::run(&prep, opts.lmax_m, opts.max_triangles)?

@@ -27,6 +27,7 @@
 //!    tangent (shallow crease, cone tip) no longer throws the curve out.
 
 use glam::DVec3;
+use rayon::prelude::*;
 use uts_mesh::{weld_by_position, Edges, Mesh};
 
 /// Where corner normals come from.
@@ -111,14 +112,31 @@ pub fn prepare(input: &Mesh, source: NormalSource, crease_angle_rad: f64) -> Pre
     }
     mesh.triangles = kept;
     let positions: Vec<DVec3> = mesh.positions.iter().map(|p| p.as_dvec3()).collect();
-    let edges = Edges::build(&mesh);
     let nt = mesh.triangles.len();
-    let fnorm: Vec<DVec3> = mesh
-        .triangles
-        .iter()
-        .map(|&t| face_normal(&positions, t))
-        .collect();
-    let funit: Vec<DVec3> = fnorm.iter().map(|n| n.normalize_or_zero()).collect();
+    // Unit face normals and the corner angles (the weights of step 2), one
+    // triangle at a time, so in parallel and beside the edge adjacency; the
+    // sums below keep their order.
+    let (edges, (funit, corner_angle)) = rayon::join(
+        || Edges::build(&mesh),
+        || -> (Vec<DVec3>, Vec<[f64; 3]>) {
+            mesh.triangles
+                .par_iter()
+                .map(|&t| {
+                    let p = t.map(|i| positions[i as usize]);
+                    let w = std::array::from_fn(|k| {
+                        let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
+                        let ang = a.angle_between(b);
+                        if ang.is_finite() {
+                            ang
+                        } else {
+                            0.0
+                        }
+                    });
+                    (face_normal(&positions, t).normalize_or_zero(), w)
+                })
+                .unzip()
+        },
+    );
     stats.zero_area_triangles = funit.iter().filter(|n| **n == DVec3::ZERO).count();
 
     // Smoothing groups: union corners across smooth manifold edges.
@@ -144,31 +162,36 @@ pub fn prepare(input: &Mesh, source: NormalSource, crease_angle_rad: f64) -> Pre
         }
     }
     let mut group_sum = vec![DVec3::ZERO; 3 * nt];
-    for (t, (tri, fu)) in mesh.triangles.iter().zip(&funit).enumerate() {
-        let p = tri.map(|i| positions[i as usize]);
-        for k in 0..3 {
-            let (a, b) = (p[(k + 1) % 3] - p[k], p[(k + 2) % 3] - p[k]);
-            let ang = a.angle_between(b);
-            let w = if ang.is_finite() { ang } else { 0.0 };
-            let r = find(&mut parent, (3 * t + k) as u32) as usize;
-            group_sum[r] += *fu * w;
+    for (t, (w, fu)) in corner_angle.iter().zip(&funit).enumerate() {
+        for (k, &w) in w.iter().enumerate() {
+            let c = 3 * t + k;
+            let r = find(&mut parent, c as u32);
+            // Every corner now points at its root, for the pass below.
+            parent[c] = r;
+            group_sum[r as usize] += *fu * w;
         }
     }
-    let mut computed = vec![[DVec3::ZERO; 3]; nt];
-    for (t, (out, fu)) in computed.iter_mut().zip(&funit).enumerate() {
-        for (k, slot) in out.iter_mut().enumerate() {
-            let r = find(&mut parent, (3 * t + k) as u32) as usize;
-            let mut n = group_sum[r].normalize_or_zero();
-            if n == DVec3::ZERO {
-                n = *fu;
-            }
-            if n == DVec3::ZERO {
-                n = DVec3::Z;
-                stats.orphan_normals += 1;
-            }
-            *slot = n;
-        }
-    }
+    let (computed, orphans): (Vec<[DVec3; 3]>, Vec<u8>) = funit
+        .par_iter()
+        .enumerate()
+        .map(|(t, fu)| {
+            let mut orphans = 0u8;
+            let out = std::array::from_fn(|k| {
+                let r = parent[3 * t + k] as usize;
+                let mut n = group_sum[r].normalize_or_zero();
+                if n == DVec3::ZERO {
+                    n = *fu;
+                }
+                if n == DVec3::ZERO {
+                    n = DVec3::Z;
+                    orphans += 1;
+                }
+                n
+            });
+            (out, orphans)
+        })
+        .unzip();
+    stats.orphan_normals = orphans.iter().map(|&o| o as usize).sum();
 
     let file_normals = match (source, &input.normals) {
         (NormalSource::Auto, Some(n)) if n.len() == input.positions.len() => Some(n),

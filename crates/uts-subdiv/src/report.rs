@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 use serde::Serialize;
-use uts_mesh::Mesh;
+use uts_mesh::{Edges, Mesh};
 
 use crate::{NormalStats, Scheme};
 
@@ -37,6 +37,22 @@ pub fn edge_counts(mesh: &Mesh) -> EdgeCounts {
         1
     };
     edge_counts_in(mesh, passes)
+}
+
+/// The counts of [`edge_counts`] from a mesh's edge adjacency.
+pub fn edge_counts_of(edges: &Edges) -> EdgeCounts {
+    let mut c = EdgeCounts {
+        edges: edges.edges.len() as u64,
+        ..EdgeCounts::default()
+    };
+    for e in &edges.edges {
+        match e.face_count {
+            1 => c.boundary_edges += 1,
+            2 => {}
+            _ => c.non_manifold_edges += 1,
+        }
+    }
+    c
 }
 
 fn edge_counts_in(mesh: &Mesh, passes: u64) -> EdgeCounts {
@@ -191,6 +207,17 @@ pub struct SubdivReport {
 mod tests {
     use super::*;
     use uts_mesh::procedural;
+
+    #[test]
+    fn counts_from_the_adjacency_match_the_key_sort() {
+        let mut m = procedural::grid(6, 4, 1.0);
+        let t0 = m.triangles[0];
+        m.triangles.push(t0);
+        m.triangles.push([t0[1], t0[0], t0[2]]);
+        for m in [procedural::icosphere(2), procedural::cube(), m] {
+            assert_eq!(edge_counts_of(&Edges::build(&m)), edge_counts(&m));
+        }
+    }
 
     #[test]
     fn ideal_count_of_an_equilateral_triangle_is_one() {
