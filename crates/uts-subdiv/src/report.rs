@@ -126,17 +126,28 @@ pub struct Measures {
     pub edges: EdgeCounts,
 }
 
-/// Measures `mesh` against `lmax_m`.
+/// Triangles per chunk of [`measure`]'s sums.
+const MEASURE_CHUNK: usize = 1 << 14;
+
+/// Measures `mesh` against `lmax_m` (the same bits for any thread count).
 pub fn measure(mesh: &Mesh, lmax_m: f64) -> Measures {
-    let (longest, area) = mesh
+    // Fixed chunks, each summed in order, and the chunk sums added in
+    // order: the same area bits for any thread count (a rayon `reduce`
+    // groups the additions by scheduling).
+    let parts: Vec<(f64, f64)> = mesh
         .triangles
-        .par_iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
-            let l = a.distance(b).max(b.distance(c)).max(c.distance(a));
-            (l, 0.5 * (b - a).cross(c - a).length())
+        .par_chunks(MEASURE_CHUNK)
+        .map(|ts| {
+            ts.iter().fold((0.0f64, 0.0f64), |(l0, s0), t| {
+                let [a, b, c] = t.map(|i| mesh.positions[i as usize].as_dvec3());
+                let l = a.distance(b).max(b.distance(c)).max(c.distance(a));
+                (l0.max(l), s0 + 0.5 * (b - a).cross(c - a).length())
+            })
         })
-        .reduce(|| (0.0, 0.0), |x, y| (x.0.max(y.0), x.1 + y.1));
+        .collect();
+    let (longest, area) = parts
+        .iter()
+        .fold((0.0f64, 0.0f64), |x, y| (x.0.max(y.0), x.1 + y.1));
     let ideal = ideal_triangle_count(area, lmax_m);
     Measures {
         longest_edge_m: longest,
@@ -216,6 +227,25 @@ mod tests {
         m.triangles.push([t0[1], t0[0], t0[2]]);
         for m in [procedural::icosphere(2), procedural::cube(), m] {
             assert_eq!(edge_counts_of(&Edges::build(&m)), edge_counts(&m));
+        }
+    }
+
+    #[test]
+    fn measure_gives_the_same_bits_for_any_thread_count() {
+        // More than one chunk, uneven triangles, so the order of the sums matters.
+        let m = procedural::torus(1.0, 0.3, 400, 90);
+        assert!(m.triangles.len() > 2 * MEASURE_CHUNK);
+        let on = |n: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap();
+            let r = pool.install(|| measure(&m, 0.1));
+            (r.area_m2.to_bits(), r.longest_edge_m.to_bits())
+        };
+        let one = on(1);
+        for n in [2, 3, 5] {
+            assert_eq!(on(n), one);
         }
     }
 
