@@ -37,7 +37,7 @@
 //! whose three corners were kept and whose mapped edges are within the
 //! target) is triangulated directly, cell by cell; the other points and
 //! the core's border points (the *band* between the ring and the core)
-//! are triangulated by [`crate::band`]: the ring and the core's border
+//! are triangulated by `band.rs`: the ring and the core's border
 //! zipped, Lawson flips to the constrained Delaunay triangulation, the
 //! other band points inserted, and the refinement there. Where the core's
 //! border is not one loop (a hole in the core) or a band step fails, they
