@@ -363,7 +363,7 @@ fn compact_wide(
 mod tests {
     use proptest::prelude::*;
 
-    use super::{compact_wide, compact_with, Kernel};
+    use super::{compact_wide, compact_with};
     use crate::bits::padded;
     use crate::block::{damaged_block, decode_both, BlockStats, Damaged, BLOCK_HEADER_BYTES};
     use crate::fast_decode::WordBits;
@@ -426,16 +426,7 @@ mod tests {
             .collect()
     }
 
-    /// The kernels this machine can run.
-    fn kernels() -> Vec<Kernel> {
-        #[allow(unused_mut)]
-        let mut k = vec![Kernel::Portable];
-        #[cfg(target_arch = "x86_64")]
-        if crate::fast_decode_paper_avx2::available() {
-            k.push(Kernel::Avx2);
-        }
-        k
-    }
+    use crate::fast_decode_paper::tests::kernels;
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(3000))]

@@ -872,16 +872,7 @@ mod tests {
         out
     }
 
-    /// The kernels this machine can run.
-    fn kernels() -> Vec<Kernel> {
-        #[allow(unused_mut)]
-        let mut k = vec![Kernel::Portable];
-        #[cfg(target_arch = "x86_64")]
-        if crate::fast_decode_paper_avx2::available() {
-            k.push(Kernel::Avx2);
-        }
-        k
-    }
+    use crate::fast_decode_paper::tests::kernels;
 
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(1500))]

@@ -283,8 +283,9 @@ pub(crate) mod tests {
             .collect()
     }
 
-    /// The kernels this machine can run.
-    fn kernels() -> Vec<Kernel> {
+    /// The kernels this machine can run (shared by every decoder's
+    /// agreement tests).
+    pub(crate) fn kernels() -> Vec<Kernel> {
         #[allow(unused_mut)]
         let mut k = vec![Kernel::Portable];
         #[cfg(target_arch = "x86_64")]

@@ -732,18 +732,9 @@ mod tests {
     use super::{decode_paper, decode_portable, IndexedStrips, StripVisitor, Visited};
     use crate::fast_decode_paper::Kernel;
 
-    /// The kernels this machine can run.
-    fn kernels() -> Vec<Kernel> {
-        #[allow(unused_mut)]
-        let mut k = vec![Kernel::Portable];
-        #[cfg(target_arch = "x86_64")]
-        if crate::fast_decode_paper_avx2::available() {
-            k.push(Kernel::Avx2);
-        }
-        k
-    }
     use crate::bits::padded;
     use crate::block::{damaged_block, decode_both, Damaged, BLOCK_HEADER_BYTES};
+    use crate::fast_decode_paper::tests::kernels;
     use crate::header::Profile;
 
     use crate::fast_decode_paper::tests::{header, strips, Spec};

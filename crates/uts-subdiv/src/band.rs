@@ -388,23 +388,8 @@ impl Band {
         out: &mut Tess,
         add: &mut dyn FnMut(DVec2, &mut Tess),
     ) -> bool {
+        use crate::tessellate::Long;
         use std::collections::BinaryHeap;
-        #[derive(PartialEq)]
-        struct Long(f64, u32, u32);
-        impl Eq for Long {}
-        impl PartialOrd for Long {
-            fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-                Some(self.cmp(o))
-            }
-        }
-        impl Ord for Long {
-            fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-                self.0
-                    .total_cmp(&o.0)
-                    .then(o.1.cmp(&self.1))
-                    .then(o.2.cmp(&self.2))
-            }
-        }
         let pos3 = |i: u32, out: &Tess| -> DVec3 {
             let i = i as usize;
             if i < b {

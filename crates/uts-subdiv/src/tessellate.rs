@@ -551,6 +551,25 @@ fn refine_sequential(
     )
 }
 
+/// An edge `(i, j)` of chord length `.0` in a refinement's queue: the
+/// longest first, ties by the smaller vertex ids (a deterministic order).
+#[derive(PartialEq)]
+pub(crate) struct Long(pub(crate) f64, pub(crate) u32, pub(crate) u32);
+impl Eq for Long {}
+impl PartialOrd for Long {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Long {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0
+            .total_cmp(&o.0)
+            .then(o.1.cmp(&self.1))
+            .then(o.2.cmp(&self.2))
+    }
+}
+
 /// The refinement of [`refine_sequential`] for any ring of `b` points
 /// (indices `< b`, 3D positions `ring_p`) and the interior points already
 /// in `out.interior_p` (CDT vertex `b + i`). `skip(i, j)` (with `i < j`)
@@ -576,22 +595,6 @@ pub(crate) fn refine(
 ) -> bool {
     use spade::handles::FixedVertexHandle as V;
     use std::collections::BinaryHeap;
-    #[derive(PartialEq)]
-    struct Long(f64, u32, u32);
-    impl Eq for Long {}
-    impl PartialOrd for Long {
-        fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
-            Some(self.cmp(o))
-        }
-    }
-    impl Ord for Long {
-        fn cmp(&self, o: &Self) -> std::cmp::Ordering {
-            self.0
-                .total_cmp(&o.0)
-                .then(o.1.cmp(&self.1))
-                .then(o.2.cmp(&self.2))
-        }
-    }
     let pos3 = |i: u32, out: &Tess| -> DVec3 {
         let i = i as usize;
         if i < b {
