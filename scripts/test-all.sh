@@ -22,5 +22,8 @@ if [ -d fuzz ]; then
 fi
 echo "== Python cross-checks (scripts/tests)"
 venv="$(./scripts/venv.sh)"
-export UTS_BIN="$PWD/target/release/uts"
+# The binary cargo just built: under CARGO_TARGET_DIR when that is set.
+target_dir="${CARGO_TARGET_DIR:-target}"
+case "$target_dir" in /*) ;; *) target_dir="$PWD/$target_dir" ;; esac
+export UTS_BIN="$target_dir/release/uts"
 "$venv/bin/python" -m pytest -q scripts/tests
