@@ -316,30 +316,16 @@ mod tests {
     use crate::block::{
         decode_both, encode_block, flip_record_bits, BlockContext, RecordHeader, BLOCK_HEADER_BYTES,
     };
-    use crate::header::{Header, Profile, Transport};
-    use crate::lattice::Lattice;
+    use crate::header::{test_header, Header, Profile, Transport};
     use crate::strip::{LatticeStrip, StripEdge, StripStep};
 
     fn header(profile: Profile, n_vertex: u32, offset_bits: u32) -> Header {
-        Header {
-            version: crate::header::version_of(profile, Transport::Raw),
-            profile,
-            transport: Transport::Raw,
-            lattice: Lattice {
-                origin_m: [0.0; 3],
-                dl_m: 1e-3,
-            },
-            n_vertex,
-            paper_offset_bits: match profile {
-                Profile::Paper => offset_bits,
-                Profile::Compact | Profile::Compact2 => 0,
-            },
-            max_block_triangles: 1024,
-            lmax_m: 0.025,
-            m: 25.0,
-            l_ts_m: 1.0,
-            view: None,
-        }
+        let offset_bits = match profile {
+            Profile::Paper => offset_bits,
+            Profile::Compact | Profile::Compact2 => 0,
+        };
+        let version = crate::header::version_of(profile, Transport::Raw);
+        test_header(profile, version, n_vertex, offset_bits, 1024)
     }
 
     /// Strips of a random walk on a small lattice region (so vertices

@@ -367,27 +367,11 @@ mod tests {
     use crate::bits::padded;
     use crate::block::{damaged_block, decode_both, BlockStats, Damaged, BLOCK_HEADER_BYTES};
     use crate::fast_decode::WordBits;
-    use crate::header::{Header, Profile, Transport};
-    use crate::lattice::Lattice;
+    use crate::header::{test_header, Header, Profile};
     use crate::strip::{next_triangle, LatticeStrip, StripEdge, StripStep};
 
     fn header(n_vertex: u32) -> Header {
-        Header {
-            version: 1,
-            profile: Profile::Compact,
-            transport: Transport::Raw,
-            lattice: Lattice {
-                origin_m: [0.0; 3],
-                dl_m: 1e-3,
-            },
-            n_vertex,
-            paper_offset_bits: 0,
-            max_block_triangles: 4096,
-            lmax_m: 0.025,
-            m: 25.0,
-            l_ts_m: 1.0,
-            view: None,
-        }
+        test_header(Profile::Compact, 1, n_vertex, 0, 4096)
     }
 
     /// Per strip: a seed of the base triangle and (control, offset) steps.

@@ -809,7 +809,7 @@ mod tests {
     use super::*;
     use crate::bits::padded;
     use crate::block::{damaged_block, decode_both_kind, Damaged, BLOCK_HEADER_BYTES};
-    use crate::header::{Header, Profile, Transport};
+    use crate::header::{test_header, Header, Profile};
     use crate::lattice::Lattice;
     use crate::profile_compact2::{isqrt, round_div};
     use crate::strip::{build_strips, LatticeStrip};
@@ -817,22 +817,7 @@ mod tests {
     use uts_mesh::{procedural, Edges};
 
     fn header(version: u16) -> Header {
-        Header {
-            version,
-            profile: Profile::Compact2,
-            transport: Transport::Raw,
-            lattice: Lattice {
-                origin_m: [0.0; 3],
-                dl_m: 1e-3,
-            },
-            n_vertex: 31,
-            paper_offset_bits: 0,
-            max_block_triangles: 4096,
-            lmax_m: 0.025,
-            m: 25.0,
-            l_ts_m: 1.0,
-            view: None,
-        }
+        test_header(Profile::Compact2, version, 31, 0, 4096)
     }
 
     /// The strips of one block of a jittered procedural surface (grid,

@@ -389,6 +389,34 @@ impl Header {
     }
 }
 
+/// A raw-transport header on the 1 mm test lattice for the decoders'
+/// tests (Lmax 25 mm, M = 25, no view record).
+#[cfg(test)]
+pub(crate) fn test_header(
+    profile: Profile,
+    version: u16,
+    n_vertex: u32,
+    paper_offset_bits: u32,
+    max_block_triangles: u32,
+) -> Header {
+    Header {
+        version,
+        profile,
+        transport: Transport::Raw,
+        lattice: crate::lattice::Lattice {
+            origin_m: [0.0; 3],
+            dl_m: 1e-3,
+        },
+        n_vertex,
+        paper_offset_bits,
+        max_block_triangles,
+        lmax_m: 0.025,
+        m: 25.0,
+        l_ts_m: 1.0,
+        view: None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
