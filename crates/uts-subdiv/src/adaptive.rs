@@ -418,6 +418,35 @@ struct ChunkOut {
     zipped: u64,
 }
 
+/// Appends a tessellation's triangles to `out` with output indices: ring
+/// vertex `i < nb` is `ring_id[i]`, the others are the chunk's points
+/// from `base` on (flagged, offset when the chunk is appended);
+/// counts the triangles `folded` says face against their patch normal.
+#[inline]
+fn push_triangles(
+    out: &mut ChunkOut,
+    tris: &[[u32; 3]],
+    ring_id: &[u32],
+    nb: u32,
+    base: u32,
+    folded: impl Fn([u32; 3]) -> bool,
+) {
+    let id = |i: u32| -> u32 {
+        if i < nb {
+            ring_id[i as usize]
+        } else {
+            FLAG | (base + i - nb)
+        }
+    };
+    out.tris.reserve(tris.len());
+    for &t in tris {
+        if folded(t) {
+            out.folds += 1;
+        }
+        out.tris.push(t.map(id));
+    }
+}
+
 /// Per-thread buffers.
 #[derive(Default)]
 struct Scratch {
@@ -741,22 +770,11 @@ impl Ctx<'_> {
                     .unwrap_or(DVec3::ZERO)
             }
         };
-        let id = |i: u32| -> u32 {
-            if i < nb {
-                ring_id[i as usize]
-            } else {
-                FLAG | (base + i - nb)
-            }
-        };
-        out.tris.reserve(tess.triangles.len());
-        for &[i, j, k] in &tess.triangles {
+        push_triangles(out, &tess.triangles, ring_id, nb, base, |[i, j, k]| {
             let a = pos(i);
             let gn = (pos(j) - a).cross(pos(k) - a);
-            if gn.dot(nrm(i) + nrm(j) + nrm(k)) < 0.0 {
-                out.folds += 1;
-            }
-            out.tris.push([id(i), id(j), id(k)]);
-        }
+            gn.dot(nrm(i) + nrm(j) + nrm(k)) < 0.0
+        });
     }
 
     fn chunk(
@@ -813,15 +831,7 @@ impl Ctx<'_> {
                     tess.interior[(i - nb) as usize]
                 }
             };
-            let id = |i: u32| -> u32 {
-                if i < nb {
-                    ring_id[i as usize]
-                } else {
-                    FLAG | (base + i - nb)
-                }
-            };
-            out.tris.reserve(tess.triangles.len());
-            for &[i, j, k] in &tess.triangles {
+            push_triangles(&mut out, &tess.triangles, ring_id, nb, base, |[i, j, k]| {
                 let a = pos(i);
                 let gn = (pos(j) - a).cross(pos(k) - a);
                 let (bi, bj, bk) = (bar(i), bar(j), bar(k));
@@ -829,11 +839,8 @@ impl Ctx<'_> {
                 let w1 = (bi[1] + bj[1] + bk[1]) / 3.0;
                 let w2 = (bi[2] + bj[2] + bk[2]) / 3.0;
                 let pn = n[0] * w0 + n[1] * w1 + n[2] * w2;
-                if gn.dot(pn) < 0.0 {
-                    out.folds += 1;
-                }
-                out.tris.push([id(i), id(j), id(k)]);
-            }
+                gn.dot(pn) < 0.0
+            });
         }
         out
     }
