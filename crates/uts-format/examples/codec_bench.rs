@@ -15,8 +15,8 @@
 //! `DecodedBlock` per block) and through `BlockReader::next_into` (one
 //! reused `DecodedBlock`), REPS times each; `decode_cpu_s` and
 //! `decode_into_cpu_s` are the mean on-CPU seconds per decode of each
-//! (`/proc/thread-self/schedstat` read around the REPS runs, Linux; -1
-//! elsewhere), which exclude what other jobs on the same core took.
+//! (the thread CPU clock read around the REPS runs; -1 where there is
+//! none), which exclude what other jobs on the same core took.
 
 use std::io::Cursor;
 use std::time::Instant;
@@ -33,11 +33,11 @@ use uts_format::{BlockReader, DecodedBlock, Profile};
 mod ply;
 use ply::read_ply;
 
-/// Nanoseconds this thread has run on a CPU (`/proc/thread-self/schedstat`,
-/// first field), or `None` where that file does not exist.
+/// Nanoseconds this thread has run on a CPU ([`uts_mesh::cpu_clock`]:
+/// the thread CPU clock, which counts the running slice up to the call),
+/// or `None` where there is no such clock.
 fn thread_run_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
+    uts_mesh::cpu_clock::thread_cpu_s().map(|s| (s * 1e9).round() as u64)
 }
 
 fn main() {

@@ -33,11 +33,11 @@ use std::time::Instant;
 use uts_format::header::{Transport, HEADER_BYTES};
 use uts_format::{BlockReader, DecodedBlock};
 
-/// Nanoseconds this thread has run on a CPU (`/proc/thread-self/schedstat`,
-/// first field), or `None` where that file does not exist.
+/// Nanoseconds this thread has run on a CPU ([`uts_mesh::cpu_clock`]:
+/// the thread CPU clock, which counts the running slice up to the call),
+/// or `None` where there is no such clock.
 fn thread_run_ns() -> Option<u64> {
-    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
-    s.split_whitespace().next()?.parse().ok()
+    uts_mesh::cpu_clock::thread_cpu_s().map(|s| (s * 1e9).round() as u64)
 }
 
 /// Best wall time and mean on-CPU time (`None` without schedstat) of

@@ -10,6 +10,8 @@
 //! - [`weld`]: welding by exact position.
 //! - [`topology`]: edge adjacency, boundary and non-manifold edges,
 //!   components, boundary loops, Euler characteristic.
+//! - [`cpu_clock`]: the calling thread's CPU time, for the benchmarks'
+//!   per-core figures.
 //! - [`procedural`]: icosahedron, icosphere, UV sphere, torus, cubes (shared
 //!   and split normals), open grid, for self-contained tests.
 //!
@@ -19,6 +21,7 @@
 #![deny(missing_docs)]
 
 mod aabb;
+pub mod cpu_clock;
 mod mesh;
 pub mod procedural;
 pub mod topology;

@@ -200,16 +200,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     Ok(())
 }
 
-/// CPU seconds of all threads of this process so far (Linux
-/// `/proc/self/task/*/schedstat`, nanoseconds; exited threads are not
-/// counted); 0 elsewhere.
+/// CPU seconds of all threads of this process so far (the process CPU
+/// clock, [`uts_mesh::cpu_clock::process_cpu_s`]); 0 where there is none.
 fn cpu_s() -> f64 {
-    let Ok(d) = std::fs::read_dir("/proc/self/task") else {
-        return 0.0;
-    };
-    d.filter_map(|e| e.ok())
-        .filter_map(|e| std::fs::read_to_string(e.path().join("schedstat")).ok())
-        .filter_map(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .sum::<f64>()
-        / 1e9
+    uts_mesh::cpu_clock::process_cpu_s().unwrap_or(0.0)
 }

@@ -73,7 +73,8 @@ pub struct RenderStats {
     /// [`StreamRenderer::render_parallel`].
     pub decode_thread_s: f64,
     /// CPU seconds the threads of [`StreamRenderer::render_parallel`] ran
-    /// (Linux `/proc/thread-self/schedstat`; 0 elsewhere), summed: on a
+    /// (the thread CPU clock, [`uts_mesh::cpu_clock`]; 0 where there is
+    /// none), summed: on a
     /// loaded machine a thread's wall time includes waiting for a core,
     /// its CPU time does not.
     pub cpu_s: f64,
@@ -134,13 +135,10 @@ struct Tally {
     draw_cpu_s: f64,
 }
 
-/// CPU seconds the calling thread has run (Linux: the first field of
-/// `/proc/thread-self/schedstat`, nanoseconds); 0 where unavailable.
+/// CPU seconds the calling thread has run ([`uts_mesh::cpu_clock`]); 0
+/// where unavailable.
 fn thread_cpu_s() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or(0.0, |ns| ns / 1e9)
+    uts_mesh::cpu_clock::thread_cpu_s().unwrap_or(0.0)
 }
 
 impl Tally {
@@ -311,43 +309,57 @@ impl StreamRenderer {
         let this = &*self;
         let back = this.opts.culling == FaceCulling::Back;
         let keep = |b: &BlockBounds| cull_block(&this.view, b, back).is_none();
-        let parts: Vec<Result<Tally, E>> = (0..threads)
-            .into_par_iter()
-            .map(|_| {
-                let cpu0 = thread_cpu_s();
-                let mut state = init()?;
-                let mut t = Tally::default();
-                let mut bufs = FetchBuffers::default();
-                loop {
-                    let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                    if i >= count {
-                        break;
-                    }
-                    let t1 = Instant::now();
-                    let fetched = fetch(&mut state, i, &mut bufs, &keep)?;
-                    let t2 = Instant::now();
-                    match fetched {
-                        Fetched::Decoded(bounds) => {
-                            this.draw_here(&bufs.triangles, bounds.as_ref(), &mut t)
-                        }
-                        Fetched::Strips(bounds) => {
-                            this.draw_strips_here(&bufs.strips, &bounds, &mut t)
-                        }
-                        Fetched::Culled(b, n) => this.count_culled(&b, n, &mut t),
-                    }
-                    t.decode_s += (t2 - t1).as_secs_f64();
-                    t.draw_s += t2.elapsed().as_secs_f64();
+        // One worker per thread, the calling thread among them: it starts
+        // on the first block at once, while the pool's threads (which may
+        // have to be created or woken first) join as they come; blocks go
+        // to whichever thread asks next, so a late thread only takes fewer.
+        let work = || -> Result<Tally, E> {
+            let cpu0 = thread_cpu_s();
+            let mut state = init()?;
+            let mut t = Tally::default();
+            let mut bufs = FetchBuffers::default();
+            loop {
+                let i = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                if i >= count {
+                    break;
                 }
-                t.cpu_s = thread_cpu_s() - cpu0;
-                let busy = t.draw_s + t.decode_s;
-                t.draw_cpu_s = if busy > 0.0 {
-                    t.cpu_s * t.draw_s / busy
-                } else {
-                    0.0
-                };
-                Ok(t)
-            })
-            .collect();
+                let t1 = Instant::now();
+                let fetched = fetch(&mut state, i, &mut bufs, &keep)?;
+                let t2 = Instant::now();
+                match fetched {
+                    Fetched::Decoded(bounds) => {
+                        this.draw_here(&bufs.triangles, bounds.as_ref(), &mut t)
+                    }
+                    Fetched::Strips(bounds) => this.draw_strips_here(&bufs.strips, &bounds, &mut t),
+                    Fetched::Culled(b, n) => this.count_culled(&b, n, &mut t),
+                }
+                t.decode_s += (t2 - t1).as_secs_f64();
+                t.draw_s += t2.elapsed().as_secs_f64();
+            }
+            t.cpu_s = thread_cpu_s() - cpu0;
+            let busy = t.draw_s + t.decode_s;
+            t.draw_cpu_s = if busy > 0.0 {
+                t.cpu_s * t.draw_s / busy
+            } else {
+                0.0
+            };
+            Ok(t)
+        };
+        let mut parts: Vec<Result<Tally, E>> = Vec::with_capacity(threads);
+        let (tx, rx) = std::sync::mpsc::channel();
+        rayon::in_place_scope(|s| {
+            for _ in 1..threads {
+                let tx = tx.clone();
+                let work = &work;
+                s.spawn(move |_| {
+                    // The receiver outlives the scope: a send cannot fail.
+                    let _ = tx.send(work());
+                });
+            }
+            parts.push(work());
+        });
+        drop(tx);
+        parts.extend(rx.try_iter());
         let frame_s = t0.elapsed().as_secs_f64();
         let mut all = Tally::default();
         for p in parts {

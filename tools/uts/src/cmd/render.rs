@@ -11,7 +11,10 @@ use std::time::Instant;
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
-use uts_format::{BlockReader, IndexedReader, Lattice, LatticeTriangle, StripVisitor, Visited};
+use uts_format::fast_decode_visit::ReadAt;
+use uts_format::{
+    BlockReader, IndexedReader, Lattice, LatticeTriangle, MappedFile, StripVisitor, Visited,
+};
 use uts_render::image_out::{write_depth_png, write_rgb_png};
 use uts_render::quantize::quantize_mesh;
 use uts_render::shade::{depth_image, normal_image, shade};
@@ -334,6 +337,22 @@ fn parallel_blocks(a: &Args, h: &uts_format::Header, opts: RenderOptions) -> Opt
     Some(r.index().len())
 }
 
+/// Where the fused paper path reads block records: the shared mapping, or
+/// the file by `pread` where it could not be mapped.
+enum BlockSource<'a> {
+    Mapped(&'a MappedFile),
+    File(File),
+}
+
+impl ReadAt for BlockSource<'_> {
+    fn read_exact_at(&mut self, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+        match self {
+            BlockSource::Mapped(m) => m.read_exact_at(buf, offset),
+            BlockSource::File(f) => f.read_exact_at(buf, offset),
+        }
+    }
+}
+
 struct Pass {
     rendered: Rendered,
     camera: Camera,
@@ -371,6 +390,17 @@ fn render_pass(
                 // through its own index reader and draws it at once.
                 let path = a.input.clone();
                 let largest_seen = std::sync::atomic::AtomicU64::new(0);
+                // The visitor's block records are copied out of one mapping
+                // of the file that the threads share (made by the first
+                // thread to need it, inside the frame's time), instead of a
+                // `pread` per block; a file that cannot be mapped is read
+                // by `pread`.
+                let mapped = std::sync::OnceLock::new();
+                let map = || -> Option<&MappedFile> {
+                    mapped
+                        .get_or_init(|| File::open(&path).and_then(|f| MappedFile::map(&f)).ok())
+                        .as_ref()
+                };
                 r.render_parallel(
                     count,
                     || {
@@ -387,10 +417,15 @@ fn render_pass(
                                 // (the index reader stays for blocks the
                                 // visitor cannot prove valid: it gives
                                 // their triangles or the typed error).
-                                let visitor = (opts.method == Method::Paper)
-                                    .then(|| File::open(&path).ok())
-                                    .flatten()
-                                    .and_then(|f| StripVisitor::new(&reader, f));
+                                let visitor = if opts.method != Method::Paper {
+                                    None
+                                } else if let Some(m) = map() {
+                                    StripVisitor::new(&reader, BlockSource::Mapped(m))
+                                } else {
+                                    File::open(&path).ok().and_then(|f| {
+                                        StripVisitor::new(&reader, BlockSource::File(f))
+                                    })
+                                };
                                 // Blocks are read by exact-size `read`s on
                                 // the bare file (no copy through a buffer).
                                 (
