@@ -2,11 +2,12 @@
 //! call per block.
 //!
 //! [`StripVisitor`](crate::StripVisitor) reads one block record per call
-//! of [`ReadAt::read_exact_at`]. On a `File` that is a `pread`: about
-//! 0.5 µs of system call for a 2.9 KB paper-profile record, 1.5-1.9 ms per
-//! frame on the 2.8 M-triangle bunny, where copying the same records out
-//! of a mapping takes 0.6-0.75 ms (a scratch benchmark on this machine,
-//! numbers in docs/render.md §6.F). Threads share one mapping through
+//! of [`ReadAt::read_exact_at`]. On a `File` that is a `pread`, a system
+//! call per record; copying the records out of a mapping instead costs a
+//! third of that (the bunny subdivided to 2.8 M triangles, 2,772 paper
+//! records of about 3.1 KB: 1.06 ms by `pread` against 0.34 ms mapping
+//! included, `cargo run --release -p uts-format --example
+//! record_read_bench -- FILE.uts 20`). Threads share one mapping through
 //! `&MappedFile`.
 //!
 //! A mapping sees what the file holds at each access: a file truncated by
