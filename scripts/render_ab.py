@@ -9,11 +9,14 @@ with the first binary as the baseline of the ratios.
 With ``THREADS`` = 1 every run is pinned to core 0 (``taskset -c 0``), the
 per-core figure; otherwise ``RAYON_NUM_THREADS`` threads on any core. Runs
 alternate binary by binary, so the machine's load hits every binary alike.
-Prints one line per binary (input triangles per second of each time).
+Prints one line per binary (input triangles per second of each time), and
+under it the spread (minimum, quartiles, maximum) of its decode + draw rate
+over the N runs.
 """
 
 import json
 import os
+import statistics
 import subprocess
 import sys
 
@@ -46,6 +49,12 @@ def main() -> int:
         else:
             base = (fr, dr, cpu)
         print(line)
+        # The spread of the same runs: one frame's rate on a shared machine
+        # depends on whether both cores were free for it.
+        rates = sorted(tri / x[0] / 1e6 for x in r)
+        q = statistics.quantiles(rates, n=4) if len(rates) > 1 else rates * 3
+        print(f"    decode+draw M/s over the {n} runs: min {rates[0]:.1f}, quartiles "
+              f"{q[0]:.1f} / {q[1]:.1f} (median) / {q[2]:.1f}, max {rates[-1]:.1f}")
     return 0
 
 
