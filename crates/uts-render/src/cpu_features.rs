@@ -41,3 +41,11 @@ pub(crate) fn has_avx512_bmi() -> bool {
         && std::arch::is_x86_feature_detected!("lzcnt")
         && std::arch::is_x86_feature_detected!("popcnt")
 }
+
+/// [`has_avx512`] and AVX-512 CD (vector leading-zero counts: the depth
+/// keys of triangle_pass.rs's strip pass).
+#[cfg(target_arch = "x86_64")]
+#[inline]
+pub(crate) fn has_avx512_cd() -> bool {
+    has_avx512() && std::arch::is_x86_feature_detected!("avx512cd")
+}

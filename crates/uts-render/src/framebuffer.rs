@@ -55,6 +55,23 @@ pub fn depth_key_u64(t2: u64) -> u64 {
     ((e as u64) << MANT_BITS) | mant
 }
 
+/// [`depth_key_u64`] without branches (both shifts made, one kept), so
+/// that a loop over many keys is vectorized (triangle_pass.rs); the same
+/// key (property-tested).
+#[inline(always)]
+pub fn depth_key_u64_flat(t2: u64) -> u64 {
+    let e = 63 - (t2 | 1).leading_zeros(); // index of the leading one
+    let down = t2.wrapping_shr(e.wrapping_sub(MANT_BITS));
+    let up = t2.wrapping_shl(MANT_BITS.wrapping_sub(e));
+    let mant = if e >= MANT_BITS { down } else { up } & ((1u64 << MANT_BITS) - 1);
+    let key = ((e as u64) << MANT_BITS) | mant;
+    if t2 == 0 {
+        0
+    } else {
+        key
+    }
+}
+
 /// The depth key of `|r|^2` for a vertex's `r` (see
 /// [`crate::transform::t2`]): in `u64` when every `|r_i| < 2^31` (the sum
 /// of squares is then below `3 2^62`), else in `u128`; the same key.
@@ -206,6 +223,12 @@ mod tests {
         fn u64_keys_equal_u128_keys(x in any::<u64>(), sh in 0u32..64) {
             let x = x >> sh;
             prop_assert_eq!(depth_key_u64(x), depth_key(x as u128));
+        }
+
+        #[test]
+        fn flat_keys_equal_the_keys(x in any::<u64>(), sh in 0u32..64) {
+            let x = x >> sh;
+            prop_assert_eq!(depth_key_u64_flat(x), depth_key_u64(x));
         }
 
         #[test]

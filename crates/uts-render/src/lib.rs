@@ -39,6 +39,7 @@ pub mod cull;
 pub mod exact;
 pub mod frame;
 pub mod framebuffer;
+pub mod hit_pass;
 pub mod image_out;
 pub mod normal_code;
 pub mod options;

@@ -37,6 +37,38 @@ pub fn encode_i64(n: [i64; 3]) -> u32 {
     (q(u) << BITS) | q(v)
 }
 
+/// [`encode_i64`] of a vector with components `|n_i| < 2^31`, without
+/// branches (so that a loop over many normals is vectorized: the SIMD
+/// triangle pass, triangle_pass.rs); the same code (property-tested). The
+/// zero vector gets a meaningless code (callers only use non-zero ones).
+#[inline(always)]
+pub fn encode_small(n: [i64; 3]) -> u32 {
+    let a = [n[0].abs(), n[1].abs(), n[2].abs()];
+    let l1 = a[0] + a[1] + a[2];
+    let s = |x: i64| if x >= 0 { 1 } else { -1 };
+    let neg = n[2] < 0;
+    let u = if neg { (l1 - a[1]) * s(n[0]) } else { n[0] };
+    let v = if neg { (l1 - a[0]) * s(n[1]) } else { n[1] };
+    let d = 2 * l1;
+    let inv = 1.0 / d as f64;
+    let q = |x: i64| div_floor_nearest((x + l1) * MAX + l1, d, inv) as u32;
+    (q(u) << BITS) | q(v)
+}
+
+/// [`div_floor`] with the estimate rounded to the nearest integer by
+/// adding `1.5 2^52` (a vector instruction, where the saturating `as i64`
+/// of Rust is not): it is the quotient or one more, and the remainder's
+/// sign finds which; the same integer (property-tested). Wrapping
+/// arithmetic: a zero `b` gives a meaningless result, no panic.
+#[inline(always)]
+fn div_floor_nearest(a: i64, b: i64, inv: f64) -> i64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    let x = a as f64 * inv;
+    let q = ((x + MAGIC).to_bits() as i64).wrapping_sub(MAGIC.to_bits() as i64);
+    let r = a.wrapping_sub(q.wrapping_mul(b));
+    q + (r >= b) as i64 - (r < 0) as i64
+}
+
 /// `a / b` for `0 <= a < 2^56`, `0 < b` and a quotient below `2^20`, given
 /// `inv = 1 / b` in `f64`: the estimate `a inv` is within `2^-30` of the
 /// quotient (three roundings of relative size `2^-53`), so its truncation
@@ -125,6 +157,7 @@ mod tests {
             let r = if big { (r % b as u64) as i64 } else { (r % 2) as i64 * (b - 1) };
             let a = (q * b + r).min((1 << 56) - 1);
             prop_assert_eq!(div_floor(a, b, 1.0 / b as f64), a / b);
+            prop_assert_eq!(div_floor_nearest(a, b, 1.0 / b as f64), a / b);
         }
 
         #[test]
@@ -141,6 +174,15 @@ mod tests {
             };
             let q = |x: i64| (((x + l1) * MAX + l1) / (2 * l1)) as u32;
             prop_assert_eq!(encode_i64(n), (q(u) << BITS) | q(v));
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn small_codes_equal_the_codes(n in proptest::array::uniform3(-(1i64 << 31) + 1..1 << 31), sh in proptest::array::uniform3(0u32..32)) {
+            let n = [0, 1, 2].map(|a| n[a] >> sh[a]);
+            prop_assume!(n != [0, 0, 0]);
+            prop_assert_eq!(encode_small(n), encode_i64(n));
         }
     }
 

@@ -9,11 +9,19 @@
 //! `z` column entry, and an 8-byte index word, per record) instead of 36.
 //!
 //! Per block: stage 1 and the pointers of every listed vertex in one
-//! [`crate::vertex_pass::run_cols`] run (SIMD), then every triangle's
-//! outcome ([`crate::triangle_pass::run_indexed`], SIMD, corners gathered
-//! from the vertex list's columns: 9 gathers per 8 triangles, of `x | y`,
-//! `z` and the pointer word), 256 triangles at a time, then the hits and
-//! splits one by one. Same frame-buffer writes and counters as
+//! [`crate::vertex_pass::run_cols`] run (SIMD; in the decoder's layout
+//! [`crate::vertex_pass::run_lean`], which keeps only `e'`, the pointer
+//! words and each point packed relative to the block's box in one word,
+//! so that the block's columns stay in L1), then every triangle's outcome
+//! ([`crate::triangle_pass::run_indexed`], SIMD, corners gathered from the
+//! vertex list's columns: 9 gathers per 8 triangles, of `x | y`, `z` and
+//! the pointer word; in the decoder's layout corner 2 in order and one
+//! gather for a corner's packed point,
+//! [`crate::triangle_pass::run_indexed_seq`], 4 gathers), 512 triangles at
+//! a time, then the splits one by one and the hits: in the decoder's
+//! layout their corners copied into columns and every hit's frame-buffer
+//! word made at once ([`crate::hit_pass`], SIMD), then the writes
+//! (otherwise each hit one by one). Same frame-buffer writes and counters as
 //! [`crate::paper::draw`] on the block's triangles
 //! (`strips_equal_the_per_triangle_stages`, property-tested for the
 //! AVX-512 and the portable builds). A block outside the scene box or too
@@ -26,17 +34,18 @@ use uts_format::{IndexedStrips, LatticeTriangle};
 
 use crate::counters::Counters;
 use crate::framebuffer::{depth_key_of, FrameBuffer};
+use crate::hit_pass;
 use crate::normal_code;
 use crate::options::{FaceCulling, Subdivision};
 use crate::paper::{self, block_class, nearest_corner, split_vertex_of};
-use crate::sierpinski;
+use crate::sierpinski::{self, Vp};
 use crate::transform::{LatticeBox, LatticeView};
 use crate::triangle::plane_normal;
 use crate::triangle_pass;
 use crate::vertex_pass::{self, VertexCols};
 
 /// Triangles per triangle pass.
-const CHUNK: usize = 256;
+const CHUNK: usize = 512;
 
 /// Per-thread stage-1 columns, grown to the largest block's vertex count
 /// and kept between blocks.
@@ -48,6 +57,17 @@ struct Cols {
     nz: Vec<i32>,
     ny: Vec<i32>,
     nzy: Vec<u64>,
+    pk: Vec<u64>,
+    /// A pass's hits' corners and words (made on the first block).
+    hits: Option<Box<HitCols>>,
+}
+
+/// A pass's hits' corners ([`hit_pass::HitCorners`]) and words.
+struct HitCols {
+    xy: [[u64; CHUNK]; 3],
+    z: [[i32; CHUNK]; 3],
+    e: [[i64; CHUNK]; 3],
+    word: [u64; CHUNK],
 }
 
 impl Cols {
@@ -59,6 +79,7 @@ impl Cols {
             self.nz.resize(n, 0);
             self.ny.resize(n, 0);
             self.nzy.resize(n, 0);
+            self.pk.resize(n, 0);
         }
     }
 }
@@ -160,28 +181,42 @@ fn kernel(
     cols.grow(n);
     let (z, y, e) = (&mut cols.z[..n], &mut cols.y[..n], &mut cols.e[..n]);
     let (nz, ny, nzy) = (&mut cols.nz[..n], &mut cols.ny[..n], &mut cols.nzy[..n]);
-    // Stage 1 and the pointers of every vertex of the block.
-    vertex_pass::run_cols::<true>(
-        view,
-        qxy,
-        qz,
-        VertexCols {
-            z,
-            y,
-            e,
-            nz,
-            ny,
-            nzy,
-        },
-    );
+    let seq = s.last_corner_is_triangle();
+    // Stage 1 and the pointers of every vertex of the block: in the
+    // decoder's layout only the columns its passes read (`e'` and the
+    // pointer words; splits take the exact stage 1 instead), else all.
+    if seq {
+        vertex_pass::run_lean(view, qxy, qz, s.bbox_lsb[0], e, nzy, &mut cols.pk[..n]);
+    } else {
+        vertex_pass::run_cols::<true>(
+            view,
+            qxy,
+            qz,
+            VertexCols {
+                z,
+                y,
+                e,
+                nz,
+                ny,
+                nzy,
+            },
+        );
+    }
     let (z, y, e) = (&cols.z[..n], &cols.y[..n], &cols.e[..n]);
     let (nz, ny, nzy) = (&cols.nz[..n], &cols.ny[..n], &cols.nzy[..n]);
+    let hc: &mut HitCols = cols.hits.get_or_insert_with(|| {
+        Box::new(HitCols {
+            xy: [[0; CHUNK]; 3],
+            z: [[0; CHUNK]; 3],
+            e: [[0; CHUNK]; 3],
+            word: [0; CHUNK],
+        })
+    });
     let last = n - 1;
     let mut outcome = [0u8; CHUNK];
     let mut pending = [(0u32, 0u32, 0u32); CHUNK];
     // Per triangle of a pass in the decoder's layout, its hit's ray.
     let mut rays = [0u64; CHUNK];
-    let seq = s.last_corner_is_triangle();
     for (ci, idx) in s.corners().chunks(CHUNK).enumerate() {
         let len = idx.len();
         let mut counts = [0u64; 8];
@@ -190,8 +225,8 @@ fn kernel(
             // The decoder's layout: corner 2 of triangle `k` is vertex `k`.
             triangle_pass::run_indexed_seq(
                 view,
-                qxy,
-                qz,
+                &cols.pk[..n],
+                s.bbox_lsb[0],
                 idx,
                 nzy,
                 ci * CHUNK,
@@ -230,21 +265,36 @@ fn kernel(
             while bits != 0 {
                 let k = wi * 64 + bits.trailing_zeros() as usize;
                 bits &= bits - 1;
+                let [ia, ib, ic, _] = idx[k].map(|i| (i as usize).min(last));
                 if seq && outcome[k] != triangle_pass::SPLIT {
-                    // The ray, from the pass.
+                    // The ray, from the pass, and the corners for the
+                    // hits' words.
                     let w = rays[k];
                     let (col, row) = (w as u32, (w >> 32) as u32);
                     fb.prefetch(col, row);
-                    pending[n_hits] = (k as u32, col, row);
+                    // (`n_hits <= k < CHUNK`: the mask is no change.)
+                    let j = n_hits & (CHUNK - 1);
+                    for (c, i) in [ia, ib, ic].into_iter().enumerate() {
+                        hc.xy[c][j] = qxy[i];
+                        hc.z[c][j] = qz[i];
+                        hc.e[c][j] = e[i];
+                    }
+                    pending[j] = (k as u32, col, row);
                     n_hits += 1;
                     continue;
                 }
-                let [ia, ib, ic, _] = idx[k].map(|i| (i as usize).min(last));
                 if outcome[k] == triangle_pass::SPLIT {
                     let t = [corner(ia), corner(ib), corner(ic)];
                     let code = normal_code::encode_i64(plane_normal(&t));
+                    // From the vertex pass's columns, or (in the decoder's
+                    // layout, which keeps no `z'`, `y'`) from the exact
+                    // stage 1: the same values.
                     let vp = |j: usize, i: usize| {
-                        split_vertex_of(view, [z[i], y[i], e[i]], (nz[i], ny[i]), &t[j])
+                        if seq {
+                            Vp::new(view, view.vertex(&t[j]))
+                        } else {
+                            split_vertex_of(view, [z[i], y[i], e[i]], (nz[i], ny[i]), &t[j])
+                        }
                     };
                     let v = [vp(0, ia), vp(1, ib), vp(2, ic)];
                     sierpinski::stages_2_to_4(view, fb, &v, code, 0, subdivision.max_depth, c);
@@ -256,6 +306,30 @@ fn kernel(
                 pending[n_hits] = (k as u32, col as u32, row as u32);
                 n_hits += 1;
             }
+        }
+        if seq {
+            // Every hit's word at once (SIMD), then the writes; a word 0
+            // (offsets too large for the `u64` key) the slow way.
+            let corners = hit_pass::HitCorners {
+                xy: [
+                    &hc.xy[0][..n_hits],
+                    &hc.xy[1][..n_hits],
+                    &hc.xy[2][..n_hits],
+                ],
+                z: [&hc.z[0][..n_hits], &hc.z[1][..n_hits], &hc.z[2][..n_hits]],
+                e: [&hc.e[0][..n_hits], &hc.e[1][..n_hits], &hc.e[2][..n_hits]],
+            };
+            let words = &mut hc.word[..n_hits];
+            hit_pass::run(view, &corners, words);
+            for (&(k, col, row), &word) in pending[..n_hits].iter().zip(words.iter()) {
+                if word != 0 {
+                    fb.write_min(col, row, word);
+                } else {
+                    write_slow(view, fb, idx[k as usize], qxy, qz, e, col, row);
+                }
+            }
+            c.writes += n_hits as u64;
+            continue;
         }
         for &(k, col, row) in &pending[..n_hits] {
             let [ia, ib, ic, _] = idx[k as usize].map(|i| (i as usize).min(last));
@@ -272,6 +346,30 @@ fn kernel(
         // be loaded and stored again after every write's atomic).
         c.writes += n_hits as u64;
     }
+}
+
+/// One hit's write from its corner indices (the per-hit form of
+/// [`hit_pass`]'s words).
+#[allow(clippy::too_many_arguments)]
+#[inline(never)]
+fn write_slow(
+    view: &LatticeView,
+    fb: &FrameBuffer,
+    idx: [u16; 4],
+    qxy: &[u64],
+    qz: &[i32],
+    e: &[i64],
+    col: u32,
+    row: u32,
+) {
+    let last = qxy.len().min(qz.len()).min(e.len()).saturating_sub(1);
+    let corner = |i: usize| [qxy[i] as u32 as i32, (qxy[i] >> 32) as u32 as i32, qz[i]];
+    let [ia, ib, ic, _] = idx.map(|i| (i as usize).min(last));
+    let im = [ia, ib, ic][nearest_corner(e[ia], e[ib], e[ic])];
+    let key = depth_key_of(&view.relative(&corner(im)));
+    fb.write_min_lazy(col, row, key, || {
+        normal_code::encode_i64(plane_normal(&[corner(ia), corner(ib), corner(ic)]))
+    });
 }
 
 #[cfg(test)]
@@ -315,6 +413,51 @@ mod tests {
                 [cur[2], cur[1], walk(&mut rnd, &mut pts)]
             } else {
                 [cur[0], cur[2], walk(&mut rnd, &mut pts)]
+            };
+            corners.push([cur[0], cur[1], cur[2], 0]);
+        }
+        (pts, corners)
+    }
+
+    /// A random block in the decoder's layout: triangle `k`'s corner 2 is
+    /// vertex `k` (a step of a random walk), a strip's base adds its first
+    /// two corners after the `n` of those, and a triangle continuing a strip
+    /// shares `[c, b]` or `[a, c]` with its predecessor (`c` = vertex `k -
+    /// 1`).
+    fn seq_block(
+        seed: u64,
+        n: usize,
+        centre: [i32; 3],
+        step: i32,
+    ) -> (Vec<[i32; 3]>, Vec<[u16; 4]>) {
+        let mut s = seed | 1;
+        let mut rnd = move || {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            s
+        };
+        let mut p = centre;
+        let mut walk = |rnd: &mut dyn FnMut() -> u64| {
+            for a in 0..3 {
+                p[a] += (rnd() % (2 * step as u64 + 1)) as i32 - step;
+            }
+            p
+        };
+        let mut pts: Vec<[i32; 3]> = (0..n).map(|_| walk(&mut rnd)).collect();
+        let mut corners = Vec::new();
+        let mut cur = [0u16; 3];
+        for k in 0..n {
+            let k16 = k as u16;
+            cur = if k == 0 || rnd() % 16 == 0 {
+                let b = pts.len() as u16;
+                pts.push(walk(&mut rnd));
+                pts.push(walk(&mut rnd));
+                [b, b + 1, k16]
+            } else if rnd() & 1 == 0 {
+                [k16 - 1, cur[1], k16]
+            } else {
+                [cur[0], k16 - 1, k16]
             };
             corners.push([cur[0], cur[1], cur[2], 0]);
         }
@@ -409,6 +552,7 @@ mod tests {
             odd in (0u32..2, 0u32..2),
             snap in any::<bool>(),
             n in 1usize..1500,
+            layout in 0u8..3,
         ) {
             let (eye, look) = if snap {
                 ([0.0, 0.0, eye[2].abs().max(0.5).round()], [0.0; 3])
@@ -416,10 +560,22 @@ mod tests {
                 (eye, look)
             };
             let lat = Lattice::new(DVec3::ZERO, 1e-3);
-            let (pts, corners) = block(seed, n, [0, 0, 0], step);
+            // Any layout, the decoder's, or the decoder's far from the eye
+            // (offsets too large for hit_pass's `u64` keys: its slow path).
+            // (Far: 2^23.2 lattice steps, a narrow field of view, so that
+            // its triangles still cover samples.)
+            let (pts, corners, eye, look, fov) = match layout {
+                0 => { let (p, c) = block(seed, n, [0, 0, 0], step); (p, c, eye, look, 50.0) }
+                1 => { let (p, c) = seq_block(seed, n, [0, 0, 0], step); (p, c, eye, look, 50.0) }
+                _ => {
+                    let (p, c) = seq_block(seed, n, [0, 0, -(9 << 20)], step.min(300));
+                    (p, c, [eye[0] * 1e-3, eye[1] * 1e-3, 0.0], [0.0, 0.0, -1.0], 0.9)
+                }
+            };
             let s = IndexedStrips::from_parts(pts, corners).expect("valid indices");
+            prop_assert_eq!(s.last_corner_is_triangle(), layout > 0);
             let tris = s.triangles();
-            let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, 50.0, 64 - odd.0, 48 - odd.1);
+            let cam = Camera::new(DVec3::from(eye), DVec3::from(look), DVec3::Y, fov, 64 - odd.0, 48 - odd.1);
             let Ok(grid) = cam.ray_grid(k) else { return Ok(()) };
             let mut scene = LatticeBox::around(&tris).unwrap();
             if cut {

@@ -187,17 +187,21 @@ fn run_indexed_any(
 }
 
 /// [`run_indexed`] for triangles whose corner 2 is vertex `off + k` (the
-/// `k`-th triangle's): those corners and their pointer words are read in
-/// order (contiguous loads) instead of gathered, 6 gathers per 8 triangles
-/// instead of 9. The same outcomes as [`run_indexed`] wherever `idx[k][2]
-/// == off + k` for every `k` (otherwise corner 2 is still vertex `off +
-/// k`). Outcomes are written for the first `min(idx.len(), out.len(),
-/// nzy.len() - off)` triangles.
+/// `k`-th triangle's), with the vertices' points given as
+/// [`crate::vertex_pass::pack_rel`] words relative to `lo` (`pk`, as long
+/// as `nzy`): corner 2 and its pointer word are read in order
+/// (contiguous loads), corners 0 and 1 gathered, one gather for the point
+/// and one for the pointer word each: 4 gathers per 8 triangles. The same
+/// outcomes as [`run_indexed`] wherever `idx[k][2] == off + k` for every
+/// `k` (otherwise corner 2 is still vertex `off + k`); also each
+/// triangle's ray, `(max N_Z - 1) | (max N_Y - 1) << 32`, into `cr`.
+/// Outcomes are written for the first `min(idx.len(), out.len(),
+/// nzy.len() - off)` triangles (property-tested through paper_strips.rs).
 #[allow(clippy::too_many_arguments)]
 pub fn run_indexed_seq(
     view: &LatticeView,
-    xy: &[u64],
-    z: &[i32],
+    pk: &[u64],
+    lo: [i32; 3],
     idx: &[[u16; 4]],
     nzy: &[u64],
     off: usize,
@@ -210,15 +214,19 @@ pub fn run_indexed_seq(
     #[cfg(target_arch = "x86_64")]
     {
         if crate::cpu_features::has_avx512() {
-            // SAFETY: the CPU has every feature `run_indexed_seq_avx512` is
-            // compiled for (F, DQ, VL, BW), checked just above.
+            // SAFETY: the CPU has every feature `run_indexed_seq_avx512`
+            // is compiled for (F, DQ, VL, BW), checked just above.
             unsafe {
-                run_indexed_seq_avx512(view, xy, z, idx, nzy, off, cull_back, out, counts, hits, cr)
+                run_indexed_seq_avx512(
+                    view, pk, lo, idx, nzy, off, cull_back, out, counts, hits, cr,
+                )
             };
             return;
         }
     }
-    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits, cr);
+    run_indexed_seq_any(
+        view, pk, lo, idx, nzy, off, cull_back, out, counts, hits, cr,
+    );
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -226,8 +234,8 @@ pub fn run_indexed_seq(
 #[allow(clippy::too_many_arguments)]
 unsafe fn run_indexed_seq_avx512(
     view: &LatticeView,
-    xy: &[u64],
-    z: &[i32],
+    pk: &[u64],
+    lo: [i32; 3],
     idx: &[[u16; 4]],
     nzy: &[u64],
     off: usize,
@@ -237,15 +245,17 @@ unsafe fn run_indexed_seq_avx512(
     hits: &mut [u64],
     cr: &mut [u64],
 ) {
-    run_indexed_seq_any(view, xy, z, idx, nzy, off, cull_back, out, counts, hits, cr);
+    run_indexed_seq_any(
+        view, pk, lo, idx, nzy, off, cull_back, out, counts, hits, cr,
+    );
 }
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn run_indexed_seq_any(
     view: &LatticeView,
-    xy: &[u64],
-    z: &[i32],
+    pk: &[u64],
+    lo: [i32; 3],
     idx: &[[u16; 4]],
     nzy: &[u64],
     off: usize,
@@ -255,22 +265,24 @@ fn run_indexed_seq_any(
     hits: &mut [u64],
     cr: &mut [u64],
 ) {
+    use crate::vertex_pass::unpack_rel;
     let len = nzy.len();
-    let (xy, z) = (&xy[..len], &z[..len]);
+    let pk = &pk[..len.min(pk.len())];
+    let len = pk.len();
+    let nzy = &nzy[..len];
     let off = off.min(len);
     let n = idx.len().min(out.len()).min(len - off);
-    let (cxy, cz, cp) = (&xy[off..off + n], &z[off..off + n], &nzy[off..off + n]);
+    let (cpk, cp) = (&pk[off..off + n], &nzy[off..off + n]);
     classify::<true>(
         view,
         &idx[..n],
         nzy,
         #[inline(always)]
         |k, [ia, ib, _]| {
-            let (a, b, c) = (xy[ia], xy[ib], cxy[k]);
             [
-                [a as u32 as i32, (a >> 32) as u32 as i32, z[ia]],
-                [b as u32 as i32, (b >> 32) as u32 as i32, z[ib]],
-                [c as u32 as i32, (c >> 32) as u32 as i32, cz[k]],
+                unpack_rel(pk[ia], lo),
+                unpack_rel(pk[ib], lo),
+                unpack_rel(cpk[k], lo),
             ]
         },
         |k, [ia, ib, _]| [nzy[ia], nzy[ib], cp[k]],

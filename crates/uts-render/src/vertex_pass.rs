@@ -297,3 +297,161 @@ fn ceil_fast(a: i64, b: i64, inv: f64) -> (i64, bool) {
         big,
     )
 }
+
+/// A lattice point relative to a block's box minimum `lo` in one word:
+/// `x - lo_x | (y - lo_y) << 16 | (z - lo_z) << 32`, each offset in 16
+/// bits (a block whose normals fit `i32` spans less than `2^15` lattice
+/// steps per axis, paper.rs); [`unpack_rel`] gives the point back.
+#[inline(always)]
+pub fn pack_rel(p: [i32; 3], lo: [i32; 3]) -> u64 {
+    let r = |a: usize| (p[a].wrapping_sub(lo[a]) as u32 & 0xffff) as u64;
+    r(0) | (r(1) << 16) | (r(2) << 32)
+}
+
+/// The point of a [`pack_rel`] word, `lo` added back.
+#[inline(always)]
+pub fn unpack_rel(w: u64, lo: [i32; 3]) -> [i32; 3] {
+    [
+        ((w & 0xffff) as i32).wrapping_add(lo[0]),
+        (((w >> 16) & 0xffff) as i32).wrapping_add(lo[1]),
+        (((w >> 32) & 0xffff) as i32).wrapping_add(lo[2]),
+    ]
+}
+
+/// Vertices per chunk of [`run_lean`] (their `z'`, `y'` and separate
+/// pointers wait on the stack).
+const LEAN_CHUNK: usize = 256;
+
+/// [`run_cols`] (vertices inside the scene box) writing only `e'` and the
+/// pointer words, the columns the `paper` path reads in the decoder's
+/// layout (paper_strips.rs): `z'`, `y'` and the separate pointers of each
+/// chunk of [`LEAN_CHUNK`] vertices stay on the stack, so that a block's
+/// columns stay in L1. The same integers as [`run_cols`] (property-tested).
+/// Also each point relative to `lo` in one word ([`pack_rel`]) into `pk`.
+pub fn run_lean(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    lo: [i32; 3],
+    e: &mut [i64],
+    nzy: &mut [u64],
+    pk: &mut [u64],
+) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if crate::cpu_features::has_avx512() {
+            // SAFETY: the CPU has every feature `run_lean_avx512` is
+            // compiled for (F, DQ, VL, BW), checked just above.
+            unsafe { run_lean_avx512(view, xy, z, lo, e, nzy, pk) };
+            return;
+        }
+    }
+    run_lean_any(view, xy, z, lo, e, nzy, pk);
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl,avx512bw")]
+unsafe fn run_lean_avx512(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    lo: [i32; 3],
+    e: &mut [i64],
+    nzy: &mut [u64],
+    pk: &mut [u64],
+) {
+    run_lean_any(view, xy, z, lo, e, nzy, pk);
+}
+
+#[inline(always)]
+fn run_lean_any(
+    view: &LatticeView,
+    xy: &[u64],
+    z: &[i32],
+    lo: [i32; 3],
+    e: &mut [i64],
+    nzy: &mut [u64],
+    pk: &mut [u64],
+) {
+    let n = xy
+        .len()
+        .min(z.len())
+        .min(e.len())
+        .min(nzy.len())
+        .min(pk.len());
+    {
+        let (xy, z, pk) = (&xy[..n], &z[..n], &mut pk[..n]);
+        for i in 0..n {
+            pk[i] = pack_rel([xy[i] as u32 as i32, (xy[i] >> 32) as u32 as i32, z[i]], lo);
+        }
+    }
+    let mut sz = [0i64; LEAN_CHUNK];
+    let mut sy = [0i64; LEAN_CHUNK];
+    let mut snz = [0i32; LEAN_CHUNK];
+    let mut sny = [0i32; LEAN_CHUNK];
+    for i0 in (0..n).step_by(LEAN_CHUNK) {
+        let m = LEAN_CHUNK.min(n - i0);
+        let (cxy, cz) = (&xy[i0..i0 + m], &z[i0..i0 + m]);
+        run_slices::<true>(
+            view,
+            m,
+            #[inline(always)]
+            |i| [cxy[i] as u32 as i32, (cxy[i] >> 32) as u32 as i32, cz[i]],
+            VertexCols {
+                z: &mut sz[..m],
+                y: &mut sy[..m],
+                e: &mut e[i0..i0 + m],
+                nz: &mut snz[..m],
+                ny: &mut sny[..m],
+                nzy: &mut nzy[i0..i0 + m],
+            },
+        );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::camera::Camera;
+    use crate::transform::LatticeBox;
+    use glam::DVec3;
+    use proptest::prelude::*;
+    use uts_format::Lattice;
+
+    proptest! {
+        /// The lean pass gives the same `e'` and pointer words as the full
+        /// one, for vertex lists longer than its chunks, near and far from
+        /// the eye, in the AVX-512 and the portable builds.
+        #[test]
+        fn lean_columns_equal_the_full_columns(
+            pts in proptest::collection::vec(proptest::array::uniform3(-5000i32..5001), 1..700),
+            eye in proptest::array::uniform3(-8.0f64..8.0),
+            k in prop_oneof![Just(1u32), Just(4)],
+        ) {
+            let lat = Lattice::new(DVec3::ZERO, 1e-3);
+            let cam = Camera::new(DVec3::from(eye), DVec3::ZERO, DVec3::Y, 50.0, 64, 47);
+            let Ok(grid) = cam.ray_grid(k) else { return Ok(()) };
+            let scene = LatticeBox { min: [-5000; 3], max: [5000; 3] };
+            let Ok(view) = LatticeView::new(&grid, &lat, scene) else { return Ok(()) };
+            let xy: Vec<u64> = pts.iter().map(|p| (p[0] as u32 as u64) | ((p[1] as u32 as u64) << 32)).collect();
+            let z: Vec<i32> = pts.iter().map(|p| p[2]).collect();
+            let n = pts.len();
+            for portable in [false, true] {
+                crate::cpu_features::force_portable(portable);
+                let (mut fz, mut fy, mut fe) = (vec![0; n], vec![0; n], vec![0; n]);
+                let (mut fnz, mut fny, mut fnzy) = (vec![0; n], vec![0; n], vec![0; n]);
+                run_cols::<true>(&view, &xy, &z, VertexCols {
+                    z: &mut fz, y: &mut fy, e: &mut fe, nz: &mut fnz, ny: &mut fny, nzy: &mut fnzy,
+                });
+                let (mut le, mut lnzy, mut lpk) = (vec![0; n], vec![0; n], vec![0; n]);
+                let lo = [-5000; 3];
+                run_lean(&view, &xy, &z, lo, &mut le, &mut lnzy, &mut lpk);
+                crate::cpu_features::force_portable(false);
+                prop_assert_eq!(&le, &fe);
+                prop_assert_eq!(&lnzy, &fnzy);
+                let back: Vec<[i32; 3]> = lpk.iter().map(|&w| unpack_rel(w, lo)).collect();
+                prop_assert_eq!(&back, &pts);
+            }
+        }
+    }
+}
