@@ -292,6 +292,19 @@ impl<R: Read> BlockReader<R> {
     }
 
     fn next_record_into(&mut self, block: &mut DecodedBlock) -> Result<bool, FormatError> {
+        if let Source::Split(s) = &mut self.src {
+            // A split traversal record straight from the streams.
+            if s.next_block_direct(
+                &self.header,
+                self.next_index,
+                self.offset,
+                &mut self.scratch,
+                block,
+            )? {
+                self.record_decoded(block);
+                return Ok(true);
+            }
+        }
         let mut tag = [0u8; 1];
         read_full(&mut self.src, &mut tag, self.offset, "record tag")?;
         match tag[0] {
@@ -305,15 +318,7 @@ impl<R: Read> BlockReader<R> {
                     &mut self.scratch,
                     block,
                 )?;
-                self.index.push(IndexEntry {
-                    offset: self.offset,
-                    first_triangle: self.decoded.triangles,
-                });
-                self.offset += block.stats.record_bytes as u64;
-                self.next_index += 1;
-                self.decoded.blocks += 1;
-                self.decoded.triangles += block.triangles.len() as u64;
-                self.decoded.escapes += block.stats.escapes as u64;
+                self.record_decoded(block);
                 Ok(true)
             }
             TAG_END => {
@@ -325,6 +330,19 @@ impl<R: Read> BlockReader<R> {
                 tag: t,
             }),
         }
+    }
+
+    /// The bookkeeping of a decoded block (its index entry, the totals).
+    fn record_decoded(&mut self, block: &DecodedBlock) {
+        self.index.push(IndexEntry {
+            offset: self.offset,
+            first_triangle: self.decoded.triangles,
+        });
+        self.offset += block.stats.record_bytes as u64;
+        self.next_index += 1;
+        self.decoded.blocks += 1;
+        self.decoded.triangles += block.triangles.len() as u64;
+        self.decoded.escapes += block.stats.escapes as u64;
     }
 
     fn read_end(&mut self) -> Result<(), FormatError> {

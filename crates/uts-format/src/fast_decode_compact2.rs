@@ -381,6 +381,180 @@ fn grow<T: Copy + Default>(v: &mut Vec<T>) -> &mut [T] {
     v
 }
 
+/// A vertex's residual read from the payload: the residual of its frame.
+pub(crate) const RESID_FRAME: u8 = 0;
+/// An escaped vertex (`w_escape > 0`): the escape residual of its frame.
+pub(crate) const RESID_ESCAPED: u8 = 1;
+/// An escaped vertex (`w_escape = 0`): its absolute coordinates.
+pub(crate) const RESID_ABSOLUTE: u8 = 2;
+
+/// The fields of a traversal payload in the order the decode loop reads
+/// them ([`decode_body`]): from the bit-packed payload ([`PayloadBits`]) or
+/// from the split transport's field streams
+/// ([`crate::fast_decode_split::SplitFields`]). Every method is inlined
+/// into the loop; [`Fallback`] ends the decode (the checked decoder then
+/// decides).
+pub(crate) trait Fields {
+    /// Reads what precedes the first component (the version-3 code's
+    /// short widths).
+    fn start(&mut self) -> Result<(), Fallback>;
+    /// Whether the payload's end was passed (checked before every op).
+    fn over(&self) -> bool;
+    /// The next op (C L E S R D as 0..=5), after op `prev`.
+    fn op(&mut self, prev: u8) -> Result<u8, Fallback>;
+    /// An absolute vertex (`lo` plus three `w_base`-bit offsets).
+    fn absolute(&mut self) -> Result<V3, Fallback>;
+    /// A C op's vertex: a residual and its kind ([`RESID_FRAME`],
+    /// [`RESID_ESCAPED`]) or absolute coordinates ([`RESID_ABSOLUTE`]).
+    fn residual(&mut self) -> Result<(V3, u8), Fallback>;
+    /// An S op's direction (backward) and steps (the field plus 2).
+    fn split(&mut self) -> Result<(bool, u32), Fallback>;
+    /// A component ended; `done`: the block has all its triangles.
+    fn component_end(&mut self, done: bool) -> Result<(), Fallback>;
+    /// The payload bits used, once the last component ended.
+    fn finish(&mut self) -> Result<u64, Fallback>;
+}
+
+/// [`Fields`] of a bit-packed payload (padded).
+pub(crate) struct PayloadBits<'a> {
+    r: WordBits<'a>,
+    len_bits: u64,
+    table: &'static [[u8; 32]; 8],
+    lo: [i32; 3],
+    v3: bool,
+    sentinel: i64,
+    wb: u32,
+    we: u32,
+    ws: u32,
+    wt: u32,
+    wh: u32,
+    st: u32,
+    sh: u32,
+}
+
+impl<'a> PayloadBits<'a> {
+    /// The reader of payload `buf` (padded; `len` payload bytes) of a
+    /// block of `kind` with the widths of `ctx` (in their header ranges).
+    #[inline(always)]
+    pub(crate) fn new(
+        ctx: &BlockContext,
+        kind: u8,
+        buf: &'a [u8],
+        len: usize,
+    ) -> Result<PayloadBits<'a>, Fallback> {
+        let w = ctx.widths;
+        let v3 = kind & KIND_V3 != 0;
+        let wt = w.resid.clamp(1, 63);
+        Ok(PayloadBits {
+            r: WordBits::new(buf, len)?,
+            len_bits: len as u64 * 8,
+            table: if v3 { &OP_TABLE_V3 } else { &OP_TABLE_V2 },
+            lo: ctx.bbox[0],
+            v3,
+            sentinel: -(1i64 << (wt - 1)),
+            wb: w.base,
+            we: ((kind >> 2) & 31) as u32,
+            ws: w.strip,
+            wt: w.resid,
+            wh: w.index,
+            st: w.resid,
+            sh: w.index,
+        })
+    }
+}
+
+impl Fields for PayloadBits<'_> {
+    #[inline(always)]
+    fn start(&mut self) -> Result<(), Fallback> {
+        if self.v3 {
+            let b = self.r.get(8);
+            let (st, sh) = ((b & 15) as u32, (b >> 4) as u32);
+            if !(1..=self.wt).contains(&st) || !(1..=self.wh).contains(&sh) {
+                return Err(Fallback);
+            }
+            (self.st, self.sh) = (st, sh);
+        }
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn over(&self) -> bool {
+        self.r.position() > self.len_bits
+    }
+
+    #[inline(always)]
+    fn op(&mut self, prev: u8) -> Result<u8, Fallback> {
+        let e = self.table[(prev & 7) as usize][(self.r.peek() & 31) as usize];
+        self.r.skip((e >> 4) as u32);
+        Ok(e & 15)
+    }
+
+    #[inline(always)]
+    fn absolute(&mut self) -> Result<V3, Fallback> {
+        let (wd, wb, lo) = (self.r.peek(), self.wb, self.lo);
+        self.r.skip(3 * wb);
+        Ok([
+            lo[0] as i64 + (wd & mask(wb)) as i64,
+            lo[1] as i64 + ((wd >> wb) & mask(wb)) as i64,
+            lo[2] as i64 + ((wd >> (2 * wb)) & mask(wb)) as i64,
+        ])
+    }
+
+    #[inline(always)]
+    fn residual(&mut self) -> Result<(V3, u8), Fallback> {
+        let wd = self.r.peek();
+        let v3 = self.v3;
+        let short = v3 && wd & 1 == 0;
+        let wd = wd >> v3 as u32;
+        let (t, hh) = if short {
+            (self.st, self.sh)
+        } else {
+            (self.wt, self.wh)
+        };
+        // Two's complement fields of t, t and hh bits (the left shift
+        // drops the bits above each field).
+        let dx = ((wd << (64 - t)) as i64) >> (64 - t);
+        let dy = ((wd << (64 - 2 * t)) as i64) >> (64 - t);
+        let dz = ((wd << (64 - 2 * t - hh)) as i64) >> (64 - hh);
+        self.r.skip(v3 as u32 + 2 * t + hh);
+        if dx == self.sentinel && !short {
+            if dy != 0 || dz != 0 {
+                return Err(Fallback);
+            }
+            let we = self.we;
+            if we == 0 {
+                return Ok((self.absolute()?, RESID_ABSOLUTE));
+            }
+            let wd = self.r.peek();
+            self.r.skip(3 * we);
+            let e = [
+                sext(wd & mask(we), we),
+                sext((wd >> we) & mask(we), we),
+                sext((wd >> (2 * we)) & mask(we), we),
+            ];
+            return Ok((e, RESID_ESCAPED));
+        }
+        Ok(([dx, dy, dz], RESID_FRAME))
+    }
+
+    #[inline(always)]
+    fn split(&mut self) -> Result<(bool, u32), Fallback> {
+        let wd = self.r.peek();
+        self.r.skip(1 + self.ws);
+        Ok((wd & 1 == 1, ((wd >> 1) & mask(self.ws)) as u32 + 2))
+    }
+
+    #[inline(always)]
+    fn component_end(&mut self, _done: bool) -> Result<(), Fallback> {
+        Ok(())
+    }
+
+    #[inline(always)]
+    fn finish(&mut self) -> Result<u64, Fallback> {
+        finish_end(&self.r)
+    }
+}
+
 /// Decodes a traversal payload (`buf` padded, `len` payload bytes) into
 /// `out` (cleared first); returns the payload bits used, or [`Fallback`]
 /// (with `out` empty) when the checked decoder must decide.
@@ -445,7 +619,7 @@ pub(crate) fn decode_with(
 
 /// Payload bits used and the counts of components, vertices sent and
 /// escapes.
-type Decoded = (u64, [u32; 3]);
+pub(crate) type Decoded = (u64, [u32; 3]);
 
 /// [`decode_body`] for the x86-64 baseline.
 #[inline(never)]
@@ -457,7 +631,8 @@ fn decode_portable(
     out: &mut Vec<LatticeTriangle>,
     sc: &mut Scratch,
 ) -> Result<Decoded, Fallback> {
-    decode_body(ctx, kind, buf, len, out, sc)
+    let src = PayloadBits::new(ctx, kind, buf, len)?;
+    decode_body(ctx, kind, src, out, sc)
 }
 
 /// [`decode_body`] compiled for AVX2 and BMI2.
@@ -474,16 +649,17 @@ unsafe fn decode_avx2(
     out: &mut Vec<LatticeTriangle>,
     sc: &mut Scratch,
 ) -> Result<Decoded, Fallback> {
-    decode_body(ctx, kind, buf, len, out, sc)
+    let src = PayloadBits::new(ctx, kind, buf, len)?;
+    decode_body(ctx, kind, src, out, sc)
 }
 
-/// The decode loop: the checked decoder's, op by op.
+/// The decode loop: the checked decoder's, op by op, reading its fields
+/// from `src` (the bit-packed payload, or the split transport's streams).
 #[inline(always)]
-fn decode_body(
+pub(crate) fn decode_body<S: Fields>(
     ctx: &BlockContext,
     kind: u8,
-    buf: &[u8],
-    len: usize,
+    mut src: S,
     out: &mut Vec<LatticeTriangle>,
     sc: &mut Scratch,
 ) -> Result<Decoded, Fallback> {
@@ -508,20 +684,8 @@ fn decode_body(
         (hi[1] as i64 - lo[1] as i64) as u64,
         (hi[2] as i64 - lo[2] as i64) as u64,
     ];
-    let mut r = WordBits::new(buf, len)?;
-    let len_bits = len as u64 * 8;
-    let sentinel = -(1i64 << (wt - 1));
-    let (st, sh) = if v3 {
-        let b = r.get(8);
-        let (st, sh) = ((b & 15) as u32, (b >> 4) as u32);
-        if !(1..=wt).contains(&st) || !(1..=wh).contains(&sh) {
-            return Err(Fallback);
-        }
-        (st, sh)
-    } else {
-        (wt, wh)
-    };
-    let table = if v3 { &OP_TABLE_V3 } else { &OP_TABLE_V2 };
+    let _ = (wt, wh, ws, we, v3);
+    src.start()?;
     out.clear();
     out.reserve(total);
     let spare = &mut out.spare_capacity_mut()[..total];
@@ -542,19 +706,6 @@ fn decode_body(
     let mut components = 0u32;
     let mut new_vertices = 0u32;
     let mut escapes = 0u32;
-    // An absolute vertex (a macro, not a closure: closures do not inherit
-    // the AVX2 kernel's target features).
-    macro_rules! absolute {
-        () => {{
-            let wd = r.peek();
-            r.skip(3 * wb);
-            [
-                lo[0] as i64 + (wd & mask(wb)) as i64,
-                lo[1] as i64 + ((wd >> wb) & mask(wb)) as i64,
-                lo[2] as i64 + ((wd >> (2 * wb)) & mask(wb)) as i64,
-            ]
-        }};
-    }
     // A real vertex (computed in `i64`) at index `np`; outside the box:
     // the checked decoder's error.
     macro_rules! real {
@@ -605,9 +756,9 @@ fn decode_body(
     }
     while nout < total {
         components += 1;
-        let i0 = real!(absolute!());
-        let i1 = real!(absolute!());
-        let i2 = real!(absolute!());
+        let i0 = real!(src.absolute()?);
+        let i1 = real!(src.absolute()?);
+        let i2 = real!(src.absolute()?);
         new_vertices += 3;
         emit!([i0, i1, i2]);
         // The component's loop v0 -> v1 -> v2 (nodes 0, 1, 2), gate v0 -> v1.
@@ -643,12 +794,10 @@ fn decode_body(
         let mut loop_len = 3u32;
         let mut prev = 0u8;
         loop {
-            if r.position() > len_bits {
+            if src.over() {
                 return Err(Fallback);
             }
-            let e = table[(prev & 7) as usize][(r.peek() & 31) as usize];
-            let op = e & 15;
-            r.skip((e >> 4) as u32);
+            let op = src.op(prev)?;
             prev = op;
             // Field by field (see `frame`).
             let a = nodes[g as usize].vert;
@@ -657,35 +806,13 @@ fn decode_body(
             let x = match op {
                 OP_C | OP_D => {
                     let x = if op == OP_C {
-                        let wd = r.peek();
-                        let short = v3 && wd & 1 == 0;
-                        let wd = wd >> v3 as u32;
-                        let (t, hh) = if short { (st, sh) } else { (wt, wh) };
-                        // Two's complement fields of t, t and hh bits (the
-                        // left shift drops the bits above each field).
-                        let dx = ((wd << (64 - t)) as i64) >> (64 - t);
-                        let dy = ((wd << (64 - 2 * t)) as i64) >> (64 - t);
-                        let dz = ((wd << (64 - 2 * t - hh)) as i64) >> (64 - hh);
-                        r.skip(v3 as u32 + 2 * t + hh);
-                        let v = if dx == sentinel && !short {
-                            if dy != 0 || dz != 0 {
-                                return Err(Fallback);
-                            }
+                        let (d, tag) = src.residual()?;
+                        let v = if tag == RESID_ABSOLUTE {
                             escapes += 1;
-                            if we == 0 {
-                                absolute!()
-                            } else {
-                                let wd = r.peek();
-                                r.skip(3 * we);
-                                let e = [
-                                    sext(wd & mask(we), we),
-                                    sext((wd >> we) & mask(we), we),
-                                    sext((wd >> (2 * we)) & mask(we), we),
-                                ];
-                                frame(pts, nodes, g, gn, lo, pred).vertex(e)
-                            }
+                            d
                         } else {
-                            frame(pts, nodes, g, gn, lo, pred).vertex([dx, dy, dz])
+                            escapes += (tag == RESID_ESCAPED) as u32;
+                            frame(pts, nodes, g, gn, lo, pred).vertex(d)
                         };
                         new_vertices += 1;
                         real!(v)
@@ -748,10 +875,7 @@ fn decode_body(
                     }
                 }
                 _ => {
-                    let wd = r.peek();
-                    let backward = wd & 1 == 1;
-                    let steps = ((wd >> 1) & mask(ws)) as u32 + 2;
-                    r.skip(1 + ws);
+                    let (backward, steps) = src.split()?;
                     let half = (loop_len - 1) / 2;
                     if loop_len < 5 || steps > half || (backward && 2 * steps == loop_len - 1) {
                         return Err(Fallback);
@@ -792,8 +916,9 @@ fn decode_body(
             };
             emit!([b, a, x]);
         }
+        src.component_end(nout >= total)?;
     }
-    let bits = finish_end(&r)?;
+    let bits = src.finish()?;
     // SAFETY: `emit!` wrote the first `nout` elements of the spare capacity
     // (`nout <= total <= capacity`).
     unsafe { out.set_len(nout) };

@@ -35,6 +35,7 @@ mod fast_decode_compact_avx2;
 mod fast_decode_paper;
 #[cfg(target_arch = "x86_64")]
 mod fast_decode_paper_avx2;
+mod fast_decode_split;
 pub mod fast_decode_visit;
 pub mod header;
 pub mod index;

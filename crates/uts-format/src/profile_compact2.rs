@@ -83,7 +83,7 @@ pub const OP_BY_RANK: [[u8; 6]; 6] = [
 
 /// The rank of each op after each previous op (the inverse of
 /// [`OP_BY_RANK`]).
-const RANK_OF: [[u8; 6]; 6] = {
+pub(crate) const RANK_OF: [[u8; 6]; 6] = {
     let mut r = [[0u8; 6]; 6];
     let mut p = 0;
     while p < 6 {

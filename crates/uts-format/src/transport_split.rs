@@ -64,17 +64,17 @@ const TAG_CHUNK: u8 = 1;
 /// The tag of the last chunk (its pieces end the zstd frames).
 const TAG_LAST: u8 = 2;
 
-const RECORDS: usize = 0;
-const OPS: usize = 1;
-const SPLITS: usize = 2;
-const ABSOLUTE: usize = 3;
-const PAIRS: usize = 4;
-const WIDE: usize = 8;
-const HEIGHTS: usize = 12;
+pub(crate) const RECORDS: usize = 0;
+pub(crate) const OPS: usize = 1;
+pub(crate) const SPLITS: usize = 2;
+pub(crate) const ABSOLUTE: usize = 3;
+pub(crate) const PAIRS: usize = 4;
+pub(crate) const WIDE: usize = 8;
+pub(crate) const HEIGHTS: usize = 12;
 
 /// The context class of a tangent magnitude.
 #[inline]
-fn class(d: [i64; 3]) -> usize {
+pub(crate) fn class(d: [i64; 3]) -> usize {
     match d[0].unsigned_abs().max(d[1].unsigned_abs()) {
         0..=1 => 0,
         2..=4 => 1,
@@ -85,7 +85,7 @@ fn class(d: [i64; 3]) -> usize {
 
 /// Per pair code below `PAIR_RADIX^2`: its two tangent residuals and their
 /// context class (the join's table).
-const PAIR_CODES: [(i8, i8, u8); 225] = {
+pub(crate) const PAIR_CODES: [(i8, i8, u8); 225] = {
     let mut t = [(0i8, 0i8, 0u8); 225];
     let mut p = 0;
     while p < 225 {
@@ -111,12 +111,12 @@ const PAIR_CODES: [(i8, i8, u8); 225] = {
 /// The traversal flag byte: payload kept as is, in `records`.
 const FLAG_RAW: u8 = 0;
 /// The traversal flag byte: payload in the field streams.
-const FLAG_SPLIT: u8 = 1;
+pub(crate) const FLAG_SPLIT: u8 = 1;
 
 /// Pair codes: both zig-zag values below this go in one byte.
-const PAIR_RADIX: u64 = 15;
+pub(crate) const PAIR_RADIX: u64 = 15;
 /// The escape byte of a pair or a value.
-const ESCAPE: u8 = 255;
+pub(crate) const ESCAPE: u8 = 255;
 
 #[inline]
 fn zz(d: i64) -> u64 {
@@ -124,7 +124,7 @@ fn zz(d: i64) -> u64 {
 }
 
 #[inline]
-const fn unzz(z: u64) -> i64 {
+pub(crate) const fn unzz(z: u64) -> i64 {
     (z >> 1) as i64 ^ -((z & 1) as i64)
 }
 
@@ -171,7 +171,7 @@ fn widths(h: &[u8]) -> Option<(u32, u32, u32, u32, u32, bool)> {
 /// Whether `d` fits signed widths `(wt, wt, wh)` without the most negative
 /// code (the escape of the long class; never used by the short class).
 #[inline]
-fn fits(d: [i64; 3], wt: u32, wh: u32) -> bool {
+pub(crate) fn fits(d: [i64; 3], wt: u32, wh: u32) -> bool {
     let (lt, lh) = ((1i64 << (wt - 1)) - 1, (1i64 << (wh - 1)) - 1);
     d[0].abs() <= lt && d[1].abs() <= lt && d[2].abs() <= lh
 }
@@ -501,8 +501,9 @@ pub fn compress_chunks_with(
 pub fn decompress<R: std::io::Read>(r: R) -> Result<Vec<u8>, FormatError> {
     let mut s = SplitReader::new(r)?;
     let mut raw = Vec::new();
-    while s.next_chunk()? {
-        raw.extend_from_slice(&s.raw);
+    while s.fill(false)? {
+        raw.extend_from_slice(&s.raw[s.pos..]);
+        s.pos = s.raw.len();
     }
     Ok(raw)
 }
@@ -512,6 +513,13 @@ pub fn decompress<R: std::io::Read>(r: R) -> Result<Vec<u8>, FormatError> {
 /// are [`FormatError`]s inside the `io::Error`). Memory: 16 zstd windows
 /// of 2^[`WINDOW_LOG`] bytes plus one chunk (its pieces, streams and
 /// rebuilt raw bytes), whatever the file's size.
+///
+/// A chunk is joined one record at a time, as it is read (its records in
+/// order, then its verbatim tail and the check that every stream was read
+/// to its end), so that [`crate::BlockReader`] can decode a split
+/// traversal record straight from the streams instead
+/// ([`SplitReader::next_block_direct`]); a join error is reported when
+/// the reader reaches its record.
 pub struct SplitReader<R: std::io::Read> {
     r: R,
     /// File offset of the next byte of `r`.
@@ -523,9 +531,18 @@ pub struct SplitReader<R: std::io::Read> {
     streams: Vec<Vec<u8>>,
     raw: Vec<u8>,
     pos: usize,
-    /// Raw offset of the next chunk's first byte.
+    /// Raw offset of the next byte to join.
     raw_offset: u64,
     ctx: usize,
+    /// The read positions in the chunk's streams.
+    at: [usize; STREAMS],
+    /// Records of the chunk not yet joined.
+    left: u32,
+    /// The chunk's tail (verbatim bytes, the end-of-streams check) is
+    /// still to be joined.
+    tail: bool,
+    /// The chunk is the last one.
+    last: bool,
     /// The last chunk was read (or an error occurred).
     done: bool,
 }
@@ -620,6 +637,10 @@ impl<R: std::io::Read> SplitReader<R> {
             pos: 0,
             raw_offset: offset,
             ctx: 0,
+            at: [0; STREAMS],
+            left: 0,
+            tail: false,
+            last: false,
             done: false,
         })
     }
@@ -662,8 +683,8 @@ impl<R: std::io::Read> SplitReader<R> {
         ))
     }
 
-    /// Reads, checks and joins the next chunk into `self.raw`; `false`
-    /// after the last one.
+    /// Reads, checks and decompresses the next chunk into `self.streams`
+    /// (joined by [`SplitReader::fill`]); `false` after the last one.
     fn next_chunk(&mut self) -> Result<bool, FormatError> {
         use std::io::Read;
         if self.done {
@@ -782,42 +803,130 @@ impl<R: std::io::Read> SplitReader<R> {
         }
         self.raw.clear();
         self.pos = 0;
-        join_chunk(
-            count as u32,
-            &self.streams,
-            self.raw_offset,
-            &mut self.ctx,
-            &mut self.raw,
-        )?;
-        self.raw_offset += self.raw.len() as u64;
+        self.at = [0; STREAMS];
+        self.left = count as u32;
+        self.tail = true;
+        self.last = last;
         self.chunk += 1;
-        if last {
-            let mut extra = [0u8; 1];
-            let at = self.offset;
-            if self
-                .r
-                .read(&mut extra)
-                .map_err(|source| crate::decoder::from_io(at, source))?
-                != 0
-            {
-                return Err(FormatError::TrailingBytes {
-                    offset: at,
-                    count: 1,
-                });
+        self.done = last;
+        Ok(true)
+    }
+
+    /// After an error: nothing more to read.
+    fn fail(&mut self, e: FormatError) -> FormatError {
+        self.done = true;
+        self.left = 0;
+        self.tail = false;
+        self.raw.clear();
+        self.pos = 0;
+        e
+    }
+
+    /// Makes `self.raw[self.pos..]` non-empty (the next record joined, or
+    /// the chunk's tail, or the next chunk read); `false` at the end.
+    /// With `at_record`, stops instead before joining a record (then
+    /// `self.raw[self.pos..]` is empty and `self.left > 0`).
+    fn fill(&mut self, at_record: bool) -> Result<bool, FormatError> {
+        while self.pos == self.raw.len() {
+            self.raw.clear();
+            self.pos = 0;
+            if self.left > 0 {
+                if at_record {
+                    return Ok(true);
+                }
+                let mut c = Cursors::new(&self.streams, self.at, self.ctx);
+                let r = join_record(&mut c, self.raw_offset, &mut self.raw);
+                (self.at, self.ctx) = (c.at, c.ctx);
+                r.map_err(|e| self.fail(e))?;
+                self.left -= 1;
+            } else if self.tail {
+                self.tail = false;
+                let mut c = Cursors::new(&self.streams, self.at, self.ctx);
+                let r = join_tail(&mut c, self.raw_offset, &mut self.raw);
+                (self.at, self.ctx) = (c.at, c.ctx);
+                r.map_err(|e| self.fail(e))?;
+                if self.last {
+                    let mut extra = [0u8; 1];
+                    let at = self.offset;
+                    let got = self
+                        .r
+                        .read(&mut extra)
+                        .map_err(|source| crate::decoder::from_io(at, source))
+                        .map_err(|e| self.fail(e))?;
+                    if got != 0 {
+                        return Err(self.fail(FormatError::TrailingBytes {
+                            offset: at,
+                            count: 1,
+                        }));
+                    }
+                }
+            } else if !self.next_chunk().map_err(|e| self.fail(e))? {
+                return Ok(false);
             }
-        } else {
-            self.done = false;
+            self.raw_offset += self.raw.len() as u64;
         }
+        Ok(true)
+    }
+
+    /// Decodes the next block record into `out` straight from the split
+    /// streams ([`crate::fast_decode_split`]) when the raw stream is at a
+    /// split traversal record that decodes so (`index`, `offset`: the
+    /// block's index and raw offset); `false` otherwise, with nothing
+    /// consumed: the record (or whatever comes next) is then read through
+    /// [`std::io::Read`], joined, and decoded the ordinary way. Errors:
+    /// those of reading the next chunk, as the `Read` path reports them.
+    pub(crate) fn next_block_direct(
+        &mut self,
+        h: &crate::header::Header,
+        index: u32,
+        offset: u64,
+        scratch: &mut crate::block::DecodeScratch,
+        out: &mut crate::block::DecodedBlock,
+    ) -> Result<bool, FormatError> {
+        loop {
+            if self.pos < self.raw.len() {
+                return Ok(false);
+            }
+            if self.left > 0 {
+                break;
+            }
+            if self.tail && self.at[RECORDS] < self.streams[RECORDS].len() {
+                // Verbatim bytes: through `Read`.
+                return Ok(false);
+            }
+            // An empty tail (its checks) or the next chunk, up to its
+            // first record.
+            if !self.fill(true)? {
+                return Ok(false);
+            }
+        }
+        if offset != self.raw_offset {
+            return Ok(false);
+        }
+        let k = crate::fast_decode_paper::kernel();
+        if !crate::fast_decode_split::decode_record(
+            k,
+            h,
+            &self.streams,
+            &mut self.at,
+            &mut self.ctx,
+            index,
+            offset,
+            scratch,
+            out,
+        ) {
+            return Ok(false);
+        }
+        self.left -= 1;
+        self.raw_offset += out.stats.record_bytes as u64;
         Ok(true)
     }
 }
 
 impl<R: std::io::Read> std::io::Read for SplitReader<R> {
     fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
-        while self.pos == self.raw.len() {
-            if !self.next_chunk().map_err(std::io::Error::other)? {
-                return Ok(0);
-            }
+        if !self.fill(false).map_err(std::io::Error::other)? {
+            return Ok(0);
         }
         let n = buf.len().min(self.raw.len() - self.pos);
         buf[..n].copy_from_slice(&self.raw[self.pos..self.pos + n]);
@@ -828,10 +937,10 @@ impl<R: std::io::Read> std::io::Read for SplitReader<R> {
 
 /// Reads the streams of a split form (error offsets: the raw-equivalent
 /// offset of the record being rebuilt).
-struct Cursors<'a> {
+pub(crate) struct Cursors<'a> {
     s: [&'a [u8]; STREAMS],
-    at: [usize; STREAMS],
-    ctx: usize,
+    pub(crate) at: [usize; STREAMS],
+    pub(crate) ctx: usize,
 }
 
 const NAMES: [&str; STREAMS] = [
@@ -854,6 +963,14 @@ const NAMES: [&str; STREAMS] = [
 ];
 
 impl<'a> Cursors<'a> {
+    pub(crate) fn new(streams: &'a [Vec<u8>], at: [usize; STREAMS], ctx: usize) -> Cursors<'a> {
+        let mut s: [&[u8]; STREAMS] = [&[]; STREAMS];
+        for (d, v) in s.iter_mut().zip(streams) {
+            *d = v;
+        }
+        Cursors { s, at, ctx }
+    }
+
     fn take(&mut self, k: usize, n: usize, offset: u64) -> Result<&'a [u8], FormatError> {
         let left = self.s[k].len() - self.at[k];
         if left < n {
@@ -1100,50 +1217,60 @@ pub fn join_chunk(
     if streams.len() != STREAMS {
         return Err(bad(base, "streams", streams.len(), &format!("{STREAMS}")));
     }
-    let mut s: [&[u8]; STREAMS] = [&[]; STREAMS];
-    for k in 0..STREAMS {
-        s[k] = &streams[k];
-    }
-    let mut c = Cursors {
-        s,
-        at: [0; STREAMS],
-        ctx: *ctx,
-    };
+    let mut c = Cursors::new(streams, [0; STREAMS], *ctx);
     let first = raw.len();
     for _ in 0..count {
-        let offset = base + (raw.len() - first) as u64;
-        let h = c.take(RECORDS, BLOCK_HEADER_BYTES, offset)?;
-        if h[0] != TAG_BLOCK {
-            return Err(bad(offset, "tag", h[0], "0x42 'B' (a block record)"));
-        }
-        let n = u32::from_le_bytes(h[4..8].try_into().expect("4 bytes")) as usize;
-        raw.extend_from_slice(h);
-        if h[1] & 3 != 0 {
-            match c.byte(RECORDS, offset)? {
-                FLAG_SPLIT => {
-                    let p = join_payload(h, n, &mut c, offset)?;
-                    raw.extend_from_slice(&p);
-                }
-                FLAG_RAW => raw.extend_from_slice(c.take(RECORDS, n, offset)?),
-                f => return Err(bad(offset, "traversal_flag", f, "0 (raw) or 1 (split)")),
-            }
-        } else {
-            raw.extend_from_slice(c.take(RECORDS, n, offset)?);
-        }
+        join_record(&mut c, base + (raw.len() - first) as u64, raw)?;
     }
+    join_tail(&mut c, base + (raw.len() - first) as u64, raw)?;
+    *ctx = c.ctx;
+    Ok(())
+}
+
+/// Appends the raw bytes of the next record of a chunk (at raw offset
+/// `offset`) to `raw`.
+pub(crate) fn join_record(
+    c: &mut Cursors,
+    offset: u64,
+    raw: &mut Vec<u8>,
+) -> Result<(), FormatError> {
+    let h = c.take(RECORDS, BLOCK_HEADER_BYTES, offset)?;
+    if h[0] != TAG_BLOCK {
+        return Err(bad(offset, "tag", h[0], "0x42 'B' (a block record)"));
+    }
+    let n = u32::from_le_bytes(h[4..8].try_into().expect("4 bytes")) as usize;
+    raw.extend_from_slice(h);
+    if h[1] & 3 != 0 {
+        match c.byte(RECORDS, offset)? {
+            FLAG_SPLIT => {
+                let p = join_payload(h, n, c, offset)?;
+                raw.extend_from_slice(&p);
+            }
+            FLAG_RAW => raw.extend_from_slice(c.take(RECORDS, n, offset)?),
+            f => return Err(bad(offset, "traversal_flag", f, "0 (raw) or 1 (split)")),
+        }
+    } else {
+        raw.extend_from_slice(c.take(RECORDS, n, offset)?);
+    }
+    Ok(())
+}
+
+/// Appends the rest of `records` (verbatim, at raw offset `offset`) to
+/// `raw`, then checks that every stream of the chunk was read to its end.
+fn join_tail(c: &mut Cursors, offset: u64, raw: &mut Vec<u8>) -> Result<(), FormatError> {
+    let first = raw.len();
     raw.extend_from_slice(&c.s[RECORDS][c.at[RECORDS]..]);
     c.at[RECORDS] = c.s[RECORDS].len();
     for k in 1..STREAMS {
         if c.at[k] != c.s[k].len() {
             return Err(bad(
-                base + (raw.len() - first) as u64,
+                offset + (raw.len() - first) as u64,
                 NAMES[k],
                 format!("{} bytes left", c.s[k].len() - c.at[k]),
                 "every stream of the chunk read to its end",
             ));
         }
     }
-    *ctx = c.ctx;
     Ok(())
 }
 
