@@ -197,7 +197,19 @@ pub(crate) fn isqrt_from(len: f64, v: u64) -> u64 {
 /// closure: closures do not inherit the AVX2 kernel's target features).
 #[inline(always)]
 fn apex_offset(c: i64, d: i64, k: f64) -> i64 {
-    round_div_est(1732 * c, d, nearest(c as f64 * k))
+    round_div_est_pos(1732 * c, d, nearest(c as f64 * k))
+}
+
+/// [`round_div_est`] for `d > 0` (the apex's `1000 isqrt(|n|^2)`, with
+/// `|n|^2 > 0`): the same test without the sign change of `d`.
+#[inline(always)]
+pub(crate) fn round_div_est_pos(n: i64, d: i64, q: i64) -> i64 {
+    let t = 2 * (n - q * d);
+    let s = (n < 0) as i64;
+    if (t >= d + s) | (t < s - d) {
+        return round_div_exact(n, d);
+    }
+    q
 }
 
 /// The squared length of a normal (components below 2^31 in magnitude:
@@ -632,7 +644,7 @@ fn decode_portable(
     sc: &mut Scratch,
 ) -> Result<Decoded, Fallback> {
     let src = PayloadBits::new(ctx, kind, buf, len)?;
-    decode_body(ctx, kind, src, out, sc)
+    decode_body(ctx, kind, src, out, sc).map(|(d, _)| d)
 }
 
 /// [`decode_body`] compiled for AVX2 and BMI2.
@@ -650,11 +662,13 @@ unsafe fn decode_avx2(
     sc: &mut Scratch,
 ) -> Result<Decoded, Fallback> {
     let src = PayloadBits::new(ctx, kind, buf, len)?;
-    decode_body(ctx, kind, src, out, sc)
+    decode_body(ctx, kind, src, out, sc).map(|(d, _)| d)
 }
 
 /// The decode loop: the checked decoder's, op by op, reading its fields
-/// from `src` (the bit-packed payload, or the split transport's streams).
+/// from `src` (the bit-packed payload, or the split transport's streams),
+/// which it returns (by value, so that the loop keeps its state in
+/// registers).
 #[inline(always)]
 pub(crate) fn decode_body<S: Fields>(
     ctx: &BlockContext,
@@ -662,7 +676,7 @@ pub(crate) fn decode_body<S: Fields>(
     mut src: S,
     out: &mut Vec<LatticeTriangle>,
     sc: &mut Scratch,
-) -> Result<Decoded, Fallback> {
+) -> Result<(Decoded, S), Fallback> {
     let total = ctx.triangle_count as usize;
     let w = ctx.widths;
     let (wb, wt, wh, ws) = (w.base, w.resid, w.index, w.strip);
@@ -926,7 +940,7 @@ pub(crate) fn decode_body<S: Fields>(
     if exact_box_points(out.as_flattened()) != ctx.bbox {
         return Err(Fallback);
     }
-    Ok((bits, [components, new_vertices, escapes]))
+    Ok(((bits, [components, new_vertices, escapes]), src))
 }
 
 #[cfg(test)]
@@ -1129,6 +1143,8 @@ mod tests {
             let d = 1000 * s;
             let exact = round_div(n, d);
             prop_assert_eq!(round_div_est(n, d, exact + e), exact);
+            prop_assert_eq!(round_div_est_pos(n, d, exact + e), exact);
+            prop_assert_eq!(round_div_est_pos(-n, d, -exact + e), round_div(-n, d));
             prop_assert_eq!(round_div_est(-n, d, -exact + e), round_div(-n, d));
             prop_assert_eq!(round_div_est(n, -d, -exact + e), round_div(n, -d));
             let len = s as f64 + 0.5;

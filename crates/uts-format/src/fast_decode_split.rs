@@ -73,8 +73,11 @@ const CODES_V2: [[u16; 8]; 8] = code_table(false);
 /// field from its stream and writes it again, bit-packed as the join
 /// writes it, into `buf`.
 pub(crate) struct SplitFields<'a, 'b> {
+    /// What is left of the ops stream (its own field, so that the loop
+    /// keeps it in registers).
+    ops: &'a [u8],
+    /// What is left of every other stream.
     s: [&'a [u8]; STREAMS],
-    at: [usize; STREAMS],
     /// The pair context (the previous vertex's tangent class).
     ctx: usize,
     buf: &'b mut [u8],
@@ -84,6 +87,10 @@ pub(crate) struct SplitFields<'a, 'b> {
     /// bytes from `pos` on hold them, then zeros.
     acc: u64,
     nb: u32,
+    /// A C op's code (bits, length), written with its residual (one
+    /// store instead of two).
+    pend: u64,
+    pend_len: u32,
     /// The payload's bits (`8 payload_bytes`).
     end_bits: u64,
     codes: &'static [[u16; 8]; 8],
@@ -118,6 +125,13 @@ impl<'a, 'b> SplitFields<'a, 'b> {
         self.nb &= 7;
     }
 
+    /// [`SplitFields::put`] of the pending C op code, then `v`
+    /// (`pend_len + w <= 56`).
+    #[inline(always)]
+    fn put_after_code(&mut self, v: u64, w: u32) {
+        self.put(self.pend | v << self.pend_len, self.pend_len + w);
+    }
+
     /// Bits written so far.
     #[inline(always)]
     fn bit_len(&self) -> u64 {
@@ -126,17 +140,19 @@ impl<'a, 'b> SplitFields<'a, 'b> {
 
     #[inline(always)]
     fn byte(&mut self, k: usize) -> Result<u8, Fallback> {
-        let b = *self.s[k].get(self.at[k]).ok_or(Fallback)?;
-        self.at[k] += 1;
+        let (&b, rest) = self.s[k].split_first().ok_or(Fallback)?;
+        self.s[k] = rest;
         Ok(b)
     }
 
     #[inline(always)]
     fn u16(&mut self, k: usize) -> Result<u64, Fallback> {
-        let at = self.at[k];
-        let b = self.s[k].get(at..at + 2).ok_or(Fallback)?;
-        self.at[k] = at + 2;
-        Ok(u16::from_le_bytes([b[0], b[1]]) as u64)
+        let s = self.s[k];
+        if s.len() < 2 {
+            return Err(Fallback);
+        }
+        self.s[k] = &s[2..];
+        Ok(u16::from_le_bytes([s[0], s[1]]) as u64)
     }
 
     /// A value (one byte below 255, else 255 and a `u16`).
@@ -181,12 +197,19 @@ impl Fields for SplitFields<'_, '_> {
 
     #[inline(always)]
     fn op(&mut self, prev: u8) -> Result<u8, Fallback> {
-        let k = self.byte(OPS)?;
+        let (&k, rest) = self.ops.split_first().ok_or(Fallback)?;
+        self.ops = rest;
         if k > 5 {
             return Err(Fallback);
         }
         let c = self.codes[(prev & 7) as usize][k as usize];
-        self.put((c & 255) as u64, (c >> 8) as u32);
+        let (bits, len) = ((c & 255) as u64, (c >> 8) as u32);
+        if k == 0 {
+            // Written by `residual`, which comes next.
+            (self.pend, self.pend_len) = (bits, len);
+        } else {
+            self.put(bits, len);
+        }
         Ok(k)
     }
 
@@ -228,7 +251,7 @@ impl Fields for SplitFields<'_, '_> {
             let f = ((d[0] as u64 & mask(st)) << 1)
                 | ((d[1] as u64 & mask(st)) << (1 + st))
                 | ((d[2] as u64 & mask(sh)) << (1 + 2 * st));
-            self.put(f, 1 + 2 * st + sh);
+            self.put_after_code(f, 1 + 2 * st + sh);
             return Ok((d, RESID_FRAME));
         }
         let flag = self.v3 as u32;
@@ -237,14 +260,14 @@ impl Fields for SplitFields<'_, '_> {
                 | ((d[0] as u64 & mask(wt)) << flag)
                 | ((d[1] as u64 & mask(wt)) << (flag + wt))
                 | ((d[2] as u64 & mask(wh)) << (flag + 2 * wt));
-            self.put(f, flag + 2 * wt + wh);
+            self.put_after_code(f, flag + 2 * wt + wh);
             return Ok((d, RESID_FRAME));
         }
         // The escape: the sentinel, zero tangent and height.
         let sentinel = self.sentinel;
         let esc = flag as u64 | ((sentinel as u64 & mask(wt)) << flag);
         if d == [sentinel, 0, 0] && self.we == 0 {
-            self.put(esc, flag + 2 * wt + wh);
+            self.put_after_code(esc, flag + 2 * wt + wh);
             return Ok((self.absolute()?, RESID_ABSOLUTE));
         }
         let we = self.we;
@@ -255,7 +278,7 @@ impl Fields for SplitFields<'_, '_> {
         if d.iter().any(|&v| v < -lim || v >= lim) {
             return Err(Fallback);
         }
-        self.put(esc, flag + 2 * wt + wh);
+        self.put_after_code(esc, flag + 2 * wt + wh);
         let e = (d[0] as u64 & mask(we))
             | ((d[1] as u64 & mask(we)) << we)
             | ((d[2] as u64 & mask(we)) << (2 * we));
@@ -298,14 +321,14 @@ type V3 = [i64; 3];
 
 /// [`decode_body`] of split fields for the x86-64 baseline.
 #[inline(never)]
-fn decode_portable(
+fn decode_portable<'a, 'b>(
     ctx: &BlockContext,
     kind: u8,
-    src: SplitFields,
+    src: SplitFields<'a, 'b>,
     out: &mut Vec<LatticeTriangle>,
     sc: &mut Scratch,
-) -> Result<(Decoded, [usize; STREAMS], usize), Fallback> {
-    decode_fields(ctx, kind, src, out, sc)
+) -> Result<(Decoded, SplitFields<'a, 'b>), Fallback> {
+    decode_body(ctx, kind, src, out, sc)
 }
 
 /// [`decode_body`] of split fields compiled for AVX2 and BMI2.
@@ -314,62 +337,14 @@ fn decode_portable(
 /// The CPU must support AVX2, BMI1 and BMI2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,bmi1,bmi2")]
-unsafe fn decode_avx2(
+unsafe fn decode_avx2<'a, 'b>(
     ctx: &BlockContext,
     kind: u8,
-    src: SplitFields,
+    src: SplitFields<'a, 'b>,
     out: &mut Vec<LatticeTriangle>,
     sc: &mut Scratch,
-) -> Result<(Decoded, [usize; STREAMS], usize), Fallback> {
-    decode_fields(ctx, kind, src, out, sc)
-}
-
-/// The decode, then the stream positions and pair context after it.
-#[inline(always)]
-fn decode_fields(
-    ctx: &BlockContext,
-    kind: u8,
-    mut src: SplitFields,
-    out: &mut Vec<LatticeTriangle>,
-    sc: &mut Scratch,
-) -> Result<(Decoded, [usize; STREAMS], usize), Fallback> {
-    let d = decode_body(ctx, kind, &mut src, out, sc)?;
-    Ok((d, src.at, src.ctx))
-}
-
-impl<S: Fields> Fields for &mut S {
-    #[inline(always)]
-    fn start(&mut self) -> Result<(), Fallback> {
-        (**self).start()
-    }
-    #[inline(always)]
-    fn over(&self) -> bool {
-        (**self).over()
-    }
-    #[inline(always)]
-    fn op(&mut self, prev: u8) -> Result<u8, Fallback> {
-        (**self).op(prev)
-    }
-    #[inline(always)]
-    fn absolute(&mut self) -> Result<V3, Fallback> {
-        (**self).absolute()
-    }
-    #[inline(always)]
-    fn residual(&mut self) -> Result<(V3, u8), Fallback> {
-        (**self).residual()
-    }
-    #[inline(always)]
-    fn split(&mut self) -> Result<(bool, u32), Fallback> {
-        (**self).split()
-    }
-    #[inline(always)]
-    fn component_end(&mut self, done: bool) -> Result<(), Fallback> {
-        (**self).component_end(done)
-    }
-    #[inline(always)]
-    fn finish(&mut self) -> Result<u64, Fallback> {
-        (**self).finish()
-    }
+) -> Result<(Decoded, SplitFields<'a, 'b>), Fallback> {
+    decode_body(ctx, kind, src, out, sc)
 }
 
 /// Decodes the block record at `at[RECORDS]` of a chunk's `streams` (the
@@ -412,23 +387,25 @@ pub(crate) fn decode_record(
     let kind = rh.kind;
     let v3 = kind & KIND_V3 != 0;
     let mut s: [&[u8]; STREAMS] = [&[]; STREAMS];
-    for (d, v) in s.iter_mut().zip(streams) {
-        *d = v;
+    for ((d, v), &i) in s.iter_mut().zip(streams).zip(at.iter()) {
+        *d = v.get(i..).unwrap_or(&[]);
     }
-    let mut start = *at;
-    start[RECORDS] += BLOCK_HEADER_BYTES + 1;
+    s[RECORDS] = &s[RECORDS][BLOCK_HEADER_BYTES + 1..];
+    let ops = std::mem::take(&mut s[OPS]);
     // The rebuilt payload, with room for the stores past its end.
     let buf = &mut scratch.payload;
     buf.clear();
     buf.resize(n + 64, 0);
     let src = SplitFields {
+        ops,
         s,
-        at: start,
         ctx: *ctx,
         buf,
         pos: 0,
         acc: 0,
         nb: 0,
+        pend: 0,
+        pend_len: 0,
         end_bits: n as u64 * 8,
         codes: if v3 { &CODES_V3 } else { &CODES_V2 },
         lo: rh.bbox[0],
@@ -452,10 +429,16 @@ pub(crate) fn decode_record(
             unsafe { decode_avx2(&bctx, kind, src, &mut out.triangles, sc) }
         }
     };
-    let Ok(((bits, counts), new_at, new_ctx)) = r else {
+    let Ok(((bits, counts), src)) = r else {
         out.triangles.clear();
         return false;
     };
+    let mut new_at = [0; STREAMS];
+    for (k, a) in new_at.iter_mut().enumerate() {
+        let left = if k == OPS { src.ops } else { src.s[k] };
+        *a = streams[k].len() - left.len();
+    }
+    let new_ctx = src.ctx;
     let payload = &scratch.payload[..n];
     if crate::block::check_record_crc(&rh, rh_bytes, payload, index, offset).is_err() {
         out.triangles.clear();
