@@ -144,9 +144,11 @@ fn wide(p: Point) -> V3 {
 /// 2^52 are the rounded value (cheaper than a saturating `as` cast).
 #[inline(always)]
 fn nearest(x: f64) -> i64 {
-    const MAGIC: f64 = 6_755_399_441_055_744.0;
     (x + MAGIC).to_bits() as i64 - MAGIC.to_bits() as i64
 }
+
+/// 1.5 * 2^52 (see [`nearest`]).
+const MAGIC: f64 = 6_755_399_441_055_744.0;
 
 /// `round_div(n, d)` (the checked decoder's: `n / d` rounded to nearest,
 /// halves away from zero) from an estimate `q`, for `d != 0` and `|n|,
@@ -193,20 +195,45 @@ pub(crate) fn isqrt_from(len: f64, v: u64) -> u64 {
     x + ((x + 1) * (x + 1) <= v) as u64
 }
 
-/// `round_div(1732 c, d)` from the estimate `c k` (a function, not a
-/// closure: closures do not inherit the AVX2 kernel's target features).
+/// `round_div(1732 c_i, d)` for the three components of `c` and `d > 0`
+/// from the estimates `c_i k`: [`round_div_est_pos`] of the three at once,
+/// one branch for all three (any missed estimate: the three exact
+/// quotients).
 #[inline(always)]
-fn apex_offset(c: i64, d: i64, k: f64) -> i64 {
-    round_div_est_pos(1732 * c, d, nearest(c as f64 * k))
+fn apex_offsets(c: V3, d: i64, k: f64) -> V3 {
+    let n = [1732 * c[0], 1732 * c[1], 1732 * c[2]];
+    let q = [
+        nearest(c[0] as f64 * k),
+        nearest(c[1] as f64 * k),
+        nearest(c[2] as f64 * k),
+    ];
+    if missed(n[0], d, q[0]) | missed(n[1], d, q[1]) | missed(n[2], d, q[2]) {
+        return apex_offsets_exact(n, d);
+    }
+    q
 }
 
-/// [`round_div_est`] for `d > 0` (the apex's `1000 isqrt(|n|^2)`, with
-/// `|n|^2 > 0`): the same test without the sign change of `d`.
+/// The three exact quotients of [`apex_offsets`] (an estimate missed).
+#[cold]
+#[inline(never)]
+fn apex_offsets_exact(n: V3, d: i64) -> V3 {
+    n.map(|n| crate::profile_compact2::round_div(n, d))
+}
+
+/// Whether `q` is not `round_div(n, d)`, for `d > 0` (the test of
+/// [`round_div_est`] without the sign change of `d`; a function, not a
+/// closure: closures do not inherit the AVX2 kernel's target features).
 #[inline(always)]
-pub(crate) fn round_div_est_pos(n: i64, d: i64, q: i64) -> i64 {
+fn missed(n: i64, d: i64, q: i64) -> bool {
     let t = 2 * (n - q * d);
     let s = (n < 0) as i64;
-    if (t >= d + s) | (t < s - d) {
+    (t >= d + s) | (t < s - d)
+}
+
+/// [`round_div_est`] through [`missed`], for `d > 0` (for tests).
+#[cfg(test)]
+fn round_div_est_pos(n: i64, d: i64, q: i64) -> i64 {
+    if missed(n, d, q) {
         return round_div_exact(n, d);
     }
     q
@@ -233,13 +260,14 @@ fn apex(a: V3, b: V3, n: V3) -> V3 {
         return [(a[0] + b[0]) >> 1, (a[1] + b[1]) >> 1, (a[2] + b[2]) >> 1];
     }
     let d = 1000 * isqrt_from(len, v) as i64;
-    let k = 1.732 / len;
+    // The estimates divide by the integer nearest to `len - 1/2` (as an
+    // `f64`, at least 1): nearly always `isqrt(v)` itself, so that they
+    // miss only near a tie, where dividing by `len` missed in about one
+    // vertex in 15 (`d / 1000` is up to 1 below `len`).
+    let s = (len - 0.5 + MAGIC) - MAGIC;
+    let k = 1.732 / if s < 1.0 { 1.0 } else { s };
     let c = cross3(sub3(b, a), n);
-    let q = [
-        apex_offset(c[0], d, k),
-        apex_offset(c[1], d, k),
-        apex_offset(c[2], d, k),
-    ];
+    let q = apex_offsets(c, d, k);
     [
         (a[0] + b[0] + q[0]) >> 1,
         (a[1] + b[1] + q[1]) >> 1,
@@ -1149,6 +1177,12 @@ mod tests {
             prop_assert_eq!(round_div_est(n, -d, -exact + e), round_div(n, -d));
             let len = s as f64 + 0.5;
             prop_assert_eq!(round_div_est(n, d, nearest(c as f64 * (1.732 / len))), exact);
+            // The three apex quotients at once, whatever the estimate.
+            let cs = [c, -c / 3, c / 7 + e];
+            let want = cs.map(|c| round_div(1732 * c, d));
+            for k in [1.732 / len, 1.732 / s as f64, 1.732 / (len + e as f64 * 0.7 + 4.0)] {
+                prop_assert_eq!(apex_offsets(cs, d, k), want);
+            }
         }
 
         /// The `f64` vector length equals the checked decoder's integer
