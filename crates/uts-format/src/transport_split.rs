@@ -6,7 +6,11 @@
 //! distribution per stream instead of bit-packed fields of mixed widths
 //! (the idea of Blosc's shuffle). The fixed-width blocks themselves are
 //! unchanged: [`join`] rebuilds the raw block stream byte for byte, and the
-//! ordinary decoder (CRC, every "must") then reads it.
+//! ordinary decoder (CRC, every "must") then reads it; [`SplitReader`]
+//! lets [`crate::BlockReader`] decode a split traversal record straight
+//! from the streams instead (`fast_decode_split`, which rebuilds the
+//! payload's bits only for its CRC and falls back to the join whenever it
+//! cannot prove the result the same).
 //!
 //! The streams are cut into chunks of whole block records (format-spec
 //! §2.3): each chunk holds the 16 streams' sizes and piece lengths, their
@@ -518,7 +522,7 @@ pub fn decompress<R: std::io::Read>(r: R) -> Result<Vec<u8>, FormatError> {
 /// order, then its verbatim tail and the check that every stream was read
 /// to its end), so that [`crate::BlockReader`] can decode a split
 /// traversal record straight from the streams instead
-/// ([`SplitReader::next_block_direct`]); a join error is reported when
+/// (`SplitReader::next_block_direct`); a join error is reported when
 /// the reader reaches its record.
 pub struct SplitReader<R: std::io::Read> {
     r: R,
