@@ -5,7 +5,7 @@
 //! clock. It is `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, which adds the
 //! running slice up to the call. Linux's `/proc/thread-self/schedstat`,
 //! read before, lags by up to a scheduler tick on a thread that is still
-//! running (measured here: 7.3-9.5 ms for a 10.0 ms busy loop), so CPU
+//! running (`scripts/schedstat_lag.py`: 6.6-11.9 ms for a 10.0 ms busy loop here), so CPU
 //! times of a few milliseconds came out up to a third too small.
 
 /// CPU time the calling thread has run, in seconds since an arbitrary
