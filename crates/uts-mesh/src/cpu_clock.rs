@@ -4,9 +4,10 @@
 //! `uts render --json`, the codec benchmarks' on-CPU rates) divides by this
 //! clock. It is `clock_gettime(CLOCK_THREAD_CPUTIME_ID)`, which adds the
 //! running slice up to the call. Linux's `/proc/thread-self/schedstat`,
-//! read before, lags by up to a scheduler tick on a thread that is still
-//! running (`scripts/schedstat_lag.py`: 6.6-11.9 ms for a 10.0 ms busy loop here), so CPU
-//! times of a few milliseconds came out up to a third too small.
+//! read before, is brought up to date only at ticks and switches, so on a
+//! thread that is still running it is off by up to a tick
+//! (`scripts/schedstat_lag.py`: 6.6-11.9 ms for a 10.0 ms busy loop on
+//! this machine), and CPU times of a few milliseconds came out far off.
 
 /// CPU time the calling thread has run, in seconds since an arbitrary
 /// start (only differences mean anything), or `None` where the platform
