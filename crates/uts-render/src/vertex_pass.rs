@@ -325,7 +325,7 @@ const LEAN_CHUNK: usize = 256;
 /// [`run_cols`] (vertices inside the scene box) writing only `e'` and the
 /// pointer words, the columns the `paper` path reads in the decoder's
 /// layout (paper_strips.rs): `z'`, `y'` and the separate pointers of each
-/// chunk of [`LEAN_CHUNK`] vertices stay on the stack, so that a block's
+/// chunk of `LEAN_CHUNK` (256) vertices stay on the stack, so that a block's
 /// columns stay in L1. The same integers as [`run_cols`] (property-tested).
 /// Also each point relative to `lo` in one word ([`pack_rel`]) into `pk`.
 pub fn run_lean(
