@@ -57,8 +57,10 @@ pub struct IndexedStrips {
     z: Vec<i32>,
     n_points: usize,
     /// Per triangle: the indices of corners 0, 1, 2 into the vertex list,
-    /// and a zero.
+    /// and a zero; only the first `n_triangles` are this block's (the
+    /// rest is reused capacity, so a block is not zero-filled first).
     corners: Vec<[u16; 4]>,
+    n_triangles: usize,
     /// Whether triangle `k`'s corner 2 is vertex `k` for every `k` (the
     /// decoder's layout).
     last_corner_is_triangle: bool,
@@ -82,6 +84,7 @@ impl IndexedStrips {
             z: Vec::new(),
             n_points: 0,
             corners: Vec::new(),
+            n_triangles: 0,
             last_corner_is_triangle: true,
             bbox_lsb: [[0; 3]; 2],
             normal_cone: NormalCone::ALL,
@@ -109,7 +112,7 @@ impl IndexedStrips {
     /// the vertex list (every index is below its length), and a
     /// zero.
     pub fn corners(&self) -> &[[u16; 4]] {
-        &self.corners
+        &self.corners[..self.n_triangles]
     }
 
     /// Whether corner 2 of every triangle `k` is vertex `k` (so the
@@ -123,7 +126,7 @@ impl IndexedStrips {
 
     /// Triangle `k` as lattice points.
     pub fn triangle(&self, k: usize) -> LatticeTriangle {
-        let [a, b, c, _] = self.corners[k];
+        let [a, b, c, _] = self.corners()[k];
         [a, b, c].map(|i| self.point(i as usize))
     }
 
@@ -153,6 +156,7 @@ impl IndexedStrips {
         Some(IndexedStrips {
             last_corner_is_triangle,
             n_points: n,
+            n_triangles: corners.len(),
             xy: points.iter().map(|p| xy_of(p[0], p[1])).collect(),
             z: points.iter().map(|p| p[2]).collect(),
             corners,
@@ -163,12 +167,12 @@ impl IndexedStrips {
 
     /// Every triangle as lattice points, in order.
     pub fn triangles(&self) -> Vec<LatticeTriangle> {
-        (0..self.corners.len()).map(|k| self.triangle(k)).collect()
+        (0..self.n_triangles).map(|k| self.triangle(k)).collect()
     }
 
     fn clear(&mut self) {
         self.n_points = 0;
-        self.corners.clear();
+        self.n_triangles = 0;
         self.last_corner_is_triangle = true;
     }
 }
@@ -394,12 +398,15 @@ pub(crate) fn decode_portable(
     dispatch_width!(offset_bits, decode_w, n_vertex, offset_bits, ctx, r, out)
 }
 
-/// Sizes `out` for a block of `total` triangles: `total` index words and
-/// room for the most vertices it can have (three per triangle, at most
-/// [`MAX_STRIP_VERTICES`]); only new entries are zero-filled.
+/// Sizes `out` for a block of `total` triangles: room for `total` index
+/// words and the most vertices it can have (three per triangle, at most
+/// [`MAX_STRIP_VERTICES`]); only new entries are zero-filled (the kernels
+/// write every entry of a block they accept).
 fn make_room(out: &mut IndexedStrips, total: usize) {
     out.clear();
-    out.corners.resize(total, [0; 4]);
+    if out.corners.len() < total {
+        out.corners.resize(total, [0; 4]);
+    }
     let most = (3 * total).min(MAX_STRIP_VERTICES);
     if out.xy.len() < most {
         out.xy.resize(most, 0);
@@ -411,19 +418,6 @@ fn make_room(out: &mut IndexedStrips, total: usize) {
 #[inline(always)]
 fn xy_of(x: i32, y: i32) -> u64 {
     x as u32 as u64 | (y as u32 as u64) << 32
-}
-
-/// The index word of triangle `k` (`ia | ib << 16 | ic << 32`), after the
-/// one with index word `pi` across the edge of control bit `e`: `[ic, ib,
-/// k]` for `BC`, `[ia, ic, k]` for `CA`. The previous triangle's `ic` is
-/// always vertex `k - 1` (the decoder's layout), so the kept index is
-/// masked by the control bit and `k - 1` shifted into the other field: no
-/// select between two candidate words.
-#[inline(always)]
-fn next_corners(pi: u64, e: u64, k: usize) -> u64 {
-    debug_assert_eq!((pi >> 32) & 0xFFFF, k as u64 - 1);
-    let sh = (e & 1) << 4;
-    (pi & (0xFFFF_0000 >> sh)) | ((k as u64 - 1) << sh) | ((k as u64) << 32)
 }
 
 /// An index word as the `[ia, ib, ic, 0]` of [`IndexedStrips::corners`].
@@ -448,7 +442,7 @@ mod avx2 {
 
     use std::arch::x86_64::*;
 
-    use super::{corners_of, make_room, next_corners, IndexedStrips, MAX_STRIP_VERTICES};
+    use super::{corners_of, make_room, IndexedStrips, MAX_STRIP_VERTICES};
     use crate::bits::PAD_BYTES;
     use crate::block::BlockContext;
     use crate::fast_decode::{mask, Fallback};
@@ -489,7 +483,8 @@ mod avx2 {
     }
 
     /// Decodes a paper payload (`buf`: `len_bytes` payload bytes and
-    /// [`PAD_BYTES`] of padding) into `out`.
+    /// [`PAD_BYTES`] of padding) into `out`: [`decode_wo`] for the
+    /// component width `wo`.
     ///
     /// # Safety
     /// The CPU must support AVX2 and BMI2.
@@ -502,7 +497,46 @@ mod avx2 {
         len_bytes: usize,
         out: &mut IndexedStrips,
     ) -> Result<(), Fallback> {
-        if !(2..=MAX_OFFSET_BITS).contains(&wo)
+        match wo {
+            2 => decode_wo::<2>(n, ctx, buf, len_bytes, out),
+            3 => decode_wo::<3>(n, ctx, buf, len_bytes, out),
+            4 => decode_wo::<4>(n, ctx, buf, len_bytes, out),
+            5 => decode_wo::<5>(n, ctx, buf, len_bytes, out),
+            6 => decode_wo::<6>(n, ctx, buf, len_bytes, out),
+            7 => decode_wo::<7>(n, ctx, buf, len_bytes, out),
+            8 => decode_wo::<8>(n, ctx, buf, len_bytes, out),
+            9 => decode_wo::<9>(n, ctx, buf, len_bytes, out),
+            10 => decode_wo::<10>(n, ctx, buf, len_bytes, out),
+            _ => Err(Fallback),
+        }
+    }
+
+    /// Records a chunk of the record loop reads without moving its bit
+    /// position: `CHUNK` records of `1 + 3 w` bits span exactly `1 + 3 w`
+    /// bytes, so record `j`'s byte and shift from the chunk's first bit
+    /// are constants.
+    const CHUNK: usize = 8;
+
+    /// [`decode`] with the component width `WO` (2..=10) a constant. Per
+    /// strip, while at least [`CHUNK`] records are left, the next
+    /// `CHUNK` are read as if none were an escape (one load at a constant
+    /// byte offset and one shift each); at the first escape the chunk
+    /// stops there and that record takes the general step. The index
+    /// word is `pk ^ ((pi ^ pk) & keep)` with `pk = [k - 1, k - 1, k, 0]`
+    /// (one add a record) and `keep` the kept field of the previous word
+    /// (`ib` for `BC`, `ia` for `CA`), stored as one 8-byte word.
+    ///
+    /// # Safety
+    /// The CPU must support AVX2 and BMI2.
+    #[target_feature(enable = "avx2,bmi1,bmi2")]
+    unsafe fn decode_wo<const WO: u32>(
+        n: u32,
+        ctx: &BlockContext,
+        buf: &[u8],
+        len_bytes: usize,
+        out: &mut IndexedStrips,
+    ) -> Result<(), Fallback> {
+        if !(2..=MAX_OFFSET_BITS).contains(&WO)
             || !(1..=31).contains(&n)
             || ctx.widths.strip > 16
             || buf.len() < len_bytes + PAD_BYTES
@@ -514,26 +548,31 @@ mod avx2 {
         let (xy, zs, corners) = (&mut out.xy[..], &mut out.z[..], &mut out.corners[..]);
         let src = buf.as_ptr();
         let len_bits = len_bytes as u64 * 8;
-        let rec = 1 + 3 * wo as u64;
+        let rec = 1 + 3 * WO as u64;
         let abs_bits = 3 * n as u64;
         let w_strip = ctx.widths.strip;
         let head_bits = w_strip as u64 + 3 * abs_bits;
         // [dx, dy, dz, -e] = sra(sll(record, SHL), SRA), lane by lane.
         let shl = _mm_setr_epi32(
-            (31 - wo) as i32,
-            (31 - 2 * wo) as i32,
-            (31 - 3 * wo) as i32,
+            (31 - WO) as i32,
+            (31 - 2 * WO) as i32,
+            (31 - 3 * WO) as i32,
             31,
         );
-        let sra = _mm_setr_epi32((32 - wo) as i32, (32 - wo) as i32, (32 - wo) as i32, 31);
-        let dx_field = mask(wo) << 1;
-        let dx_escape = 1u64 << wo;
-        let dyz_fields = mask(2 * wo) << (1 + wo);
+        let sra = _mm_setr_epi32((32 - WO) as i32, (32 - WO) as i32, (32 - WO) as i32, 31);
+        let dx_field = mask(WO) << 1;
+        let dx_escape = 1u64 << WO;
+        let dyz_fields = mask(2 * WO) << (1 + WO);
+        // `pk` of triangle `k + 1` from that of triangle `k`.
+        const PK_STEP: u64 = 1 | 1 << 16 | 1 << 32;
         let mut lo = _mm_set1_epi32(i32::MAX);
         let mut hi = _mm_set1_epi32(i32::MIN);
         // Lanes 0 and 1 of a vertex as one 64-bit word (`x | y << 32`),
         // lane 2 as `z`.
         let split = |v: __m128i| (_mm_cvtsi128_si64(v) as u64, _mm_extract_epi32::<2>(v));
+        let xy_p = xy.as_mut_ptr();
+        let z_p = zs.as_mut_ptr();
+        let corners_p = corners.as_mut_ptr().cast::<u64>();
         // Triangle `k`'s last corner is vertex `k`; strip bases' first two
         // corners follow the `total` of those, from `sb` on.
         let (mut pos, mut done, mut sb) = (0u64, 0usize, total);
@@ -551,7 +590,7 @@ mod avx2 {
             }
             let a = absolute(src, pos, n);
             let b = absolute(src, pos + abs_bits, n);
-            let mut c = absolute(src, pos + 2 * abs_bits, n);
+            let c = absolute(src, pos + 2 * abs_bits, n);
             pos += 3 * abs_bits;
             lo = _mm_min_epi32(lo, _mm_min_epi32(a, _mm_min_epi32(b, c)));
             hi = _mm_max_epi32(hi, _mm_max_epi32(a, _mm_max_epi32(b, c)));
@@ -567,26 +606,73 @@ mod avx2 {
             if records_end > len_bits {
                 return Err(Fallback);
             }
+            // The previous triangle's corner 0 and its last corner less
+            // that (wrapping, as the sums are): the next corner 0 is `t0 +
+            // d` for BC, `t0` for CA, so one add a record carries it.
             let mut t0 = a;
-            // `done + len <= total < xy.len()` was checked above.
-            let new_xy = xy[done + 1..done + len].iter_mut();
-            let new_z = zs[done + 1..done + len].iter_mut();
-            for (((slot, pxy), pz), k) in corners[done + 1..done + len]
-                .iter_mut()
-                .zip(new_xy)
-                .zip(new_z)
-                .zip(done + 1..)
-            {
+            let mut d = _mm_sub_epi32(c, a);
+            // `[k - 1, k - 1, k, 0]` of the next triangle `k`.
+            let mut pk = (done as u64) * (1 | 1 << 16) + ((done as u64 + 1) << 32);
+            let end = done + len;
+            // One record that is not an escape, word `w`, for triangle
+            // `k`: its vertex and index word.
+            macro_rules! plain {
+                ($w:expr, $k:expr) => {{
+                    let w: u64 = $w;
+                    let k: usize = $k;
+                    let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
+                    let e = _mm_shuffle_epi32::<0xFF>(f);
+                    // Corner 0 of the new triangle: `c = t0 + d` for BC,
+                    // `t0` (the last corner 0) for CA.
+                    t0 = _mm_add_epi32(t0, _mm_andnot_si128(e, d));
+                    d = f;
+                    let c = _mm_add_epi32(t0, f);
+                    lo = _mm_min_epi32(lo, c);
+                    hi = _mm_max_epi32(hi, c);
+                    let (cxy, cz) = split(c);
+                    let keep = 0xFFFF_0000u64 >> ((w << 4) & 16);
+                    pi = pk ^ ((pi ^ pk) & keep);
+                    pk += PK_STEP;
+                    // SAFETY: `done < k < end <= total`, and `total` is at
+                    // most the length of `corners` (`make_room`) and below
+                    // that of `xy` and `zs` (`total < sb <= xy.len()`,
+                    // checked above; `zs` is as long as `xy`).
+                    xy_p.add(k).write(cxy);
+                    z_p.add(k).write(cz);
+                    corners_p.add(k).write_unaligned(pi.to_le());
+                }};
+            }
+            let mut k = done + 1;
+            while k < end {
+                if end - k >= CHUNK {
+                    // SAFETY: the `CHUNK` records from `pos` on end at
+                    // most at `records_end <= len_bits`; record `j`'s load
+                    // starts at or before its byte, so it ends within the
+                    // padding, and its shift `pos % 8 + j rec % 8 <= 14`
+                    // leaves at least 50 bits, more than the record's 31.
+                    let p8 = src.add((pos >> 3) as usize);
+                    let s0 = pos & 7;
+                    let mut j = 0usize;
+                    while j < CHUNK {
+                        let at = j * rec as usize;
+                        let w = u64::from_le(p8.add(at >> 3).cast::<u64>().read_unaligned())
+                            >> (s0 + (at & 7) as u64);
+                        if w & dx_field == dx_escape {
+                            break;
+                        }
+                        plain!(w, k + j);
+                        j += 1;
+                    }
+                    k += j;
+                    pos += j as u64 * rec;
+                    if j == CHUNK {
+                        continue;
+                    }
+                }
                 // SAFETY: `pos < records_end <= len_bits` (`records_end`
                 // grows by the absolute vertex of each escape, checked).
                 let w = load(src, pos);
                 pos += rec;
-                let f = _mm_srav_epi32(_mm_sllv_epi32(_mm_set1_epi32(w as i32), shl), sra);
-                let e = _mm_shuffle_epi32::<0xFF>(f);
-                // Corner 0 of the new triangle: `c` for BC, `a` (the last
-                // corner 0) for CA.
-                t0 = _mm_blendv_epi8(c, t0, e);
-                c = _mm_add_epi32(t0, f);
                 if w & dx_field == dx_escape {
                     if w & dyz_fields != 0 {
                         return Err(Fallback);
@@ -595,15 +681,29 @@ mod avx2 {
                     if records_end > len_bits {
                         return Err(Fallback);
                     }
+                    let e = _mm_shuffle_epi32::<0xFF>(_mm_srav_epi32(
+                        _mm_sllv_epi32(_mm_set1_epi32(w as i32), shl),
+                        sra,
+                    ));
+                    t0 = _mm_add_epi32(t0, _mm_andnot_si128(e, d));
                     // SAFETY: `pos + abs_bits <= records_end <= len_bits`.
-                    c = absolute(src, pos, n);
+                    let c = absolute(src, pos, n);
+                    d = _mm_sub_epi32(c, t0);
                     pos += abs_bits;
+                    lo = _mm_min_epi32(lo, c);
+                    hi = _mm_max_epi32(hi, c);
+                    let (cxy, cz) = split(c);
+                    let keep = 0xFFFF_0000u64 >> ((w << 4) & 16);
+                    pi = pk ^ ((pi ^ pk) & keep);
+                    pk += PK_STEP;
+                    // SAFETY: as in `plain!`.
+                    xy_p.add(k).write(cxy);
+                    z_p.add(k).write(cz);
+                    corners_p.add(k).write_unaligned(pi.to_le());
+                } else {
+                    plain!(w, k);
                 }
-                lo = _mm_min_epi32(lo, c);
-                hi = _mm_max_epi32(hi, c);
-                (*pxy, *pz) = split(c);
-                pi = next_corners(pi, w, k);
-                *slot = corners_of(pi);
+                k += 1;
             }
             done += len;
         }
@@ -623,6 +723,7 @@ mod avx2 {
             return Err(Fallback);
         }
         out.n_points = sb;
+        out.n_triangles = total;
         out.last_corner_is_triangle = true;
         Ok(())
     }
@@ -721,6 +822,7 @@ fn decode_w<const WO: u32>(
         return Err(Fallback);
     }
     out.n_points = sb;
+    out.n_triangles = total;
     out.last_corner_is_triangle = true;
     Ok(())
 }
