@@ -309,10 +309,8 @@ impl StreamRenderer {
         let this = &*self;
         let back = this.opts.culling == FaceCulling::Back;
         let keep = |b: &BlockBounds| cull_block(&this.view, b, back).is_none();
-        // One worker per thread, the calling thread among them: it starts
-        // on the first block at once, while the pool's threads (which may
-        // have to be created or woken first) join as they come; blocks go
-        // to whichever thread asks next, so a late thread only takes fewer.
+        // Blocks go to whichever thread asks next, so a thread that starts
+        // late only takes fewer.
         let work = || -> Result<Tally, E> {
             let cpu0 = thread_cpu_s();
             let mut state = init()?;
@@ -345,21 +343,11 @@ impl StreamRenderer {
             };
             Ok(t)
         };
-        let mut parts: Vec<Result<Tally, E>> = Vec::with_capacity(threads);
-        let (tx, rx) = std::sync::mpsc::channel();
-        rayon::in_place_scope(|s| {
-            for _ in 1..threads {
-                let tx = tx.clone();
-                let work = &work;
-                s.spawn(move |_| {
-                    // The receiver outlives the scope: a send cannot fail.
-                    let _ = tx.send(work());
-                });
-            }
-            parts.push(work());
-        });
-        drop(tx);
-        parts.extend(rx.try_iter());
+        // One worker per pool thread; the calling thread waits. (With the
+        // calling thread as one of the workers and `threads - 1` pool jobs,
+        // the idle pool thread spun beside the two workers on two cores:
+        // median 236 against 287 M triangles/s, docs/render.md 6.F.1.)
+        let parts: Vec<Result<Tally, E>> = (0..threads).into_par_iter().map(|_| work()).collect();
         let frame_s = t0.elapsed().as_secs_f64();
         let mut all = Tally::default();
         for p in parts {
