@@ -117,13 +117,7 @@ mod tests {
             step in prop_oneof![Just(2), Just(300), Just(8000)],
             n in 1usize..300,
         ) {
-            let mut s = seed | 1;
-            let mut rnd = move || {
-                s ^= s << 13;
-                s ^= s >> 7;
-                s ^= s << 17;
-                s
-            };
+            let mut w = crate::test_walk::Walk::new(seed, centre, step);
             let lat = Lattice::new(DVec3::ZERO, 1e-3);
             let cam = Camera::new(DVec3::from(eye), DVec3::ZERO, DVec3::Y, 50.0, 64, 48);
             let Ok(grid) = cam.ray_grid(1) else { return Ok(()) };
@@ -136,9 +130,9 @@ mod tests {
                 let mut t = [[0i32; 3]; 3];
                 for (c, q) in t.iter_mut().enumerate() {
                     for a in 0..3 {
-                        q[a] = centre[a] + (rnd() % (2 * step as u64 + 1)) as i32 - step;
+                        q[a] = centre[a] + w.offset();
                     }
-                    let e = if rnd() % 4 == 0 { 7 } else { view.project(q)[2] };
+                    let e = if w.rnd() % 4 == 0 { 7 } else { view.project(q)[2] };
                     cols[0][c].push((q[0] as u32 as u64) | ((q[1] as u32 as u64) << 32));
                     zc[c].push(q[2]);
                     ec[c].push(e);

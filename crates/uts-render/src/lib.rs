@@ -50,6 +50,8 @@ pub mod reference;
 pub mod renderer;
 pub mod shade;
 pub mod sierpinski;
+#[cfg(test)]
+mod test_walk;
 pub mod transform;
 pub mod triangle;
 pub mod triangle_pass;

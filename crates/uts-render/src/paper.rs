@@ -581,36 +581,23 @@ mod tests {
     /// around `centre`, each step `[c, b, v]` or `[a, c, v]`, restarted now
     /// and then (and sometimes degenerate or repeated).
     fn strips(seed: u64, n: usize, centre: [i32; 3], step: i32) -> Vec<LatticeTriangle> {
-        let mut s = seed | 1;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
-        let mut p = centre;
-        let mut walk = |rnd: &mut dyn FnMut() -> u64| {
-            for a in 0..3 {
-                p[a] += (rnd() % (2 * step as u64 + 1)) as i32 - step;
-            }
-            p
-        };
+        let mut w = crate::test_walk::Walk::new(seed, centre, step);
         let mut out = Vec::with_capacity(n);
-        let mut t = [walk(&mut rnd), walk(&mut rnd), walk(&mut rnd)];
+        let mut t = [w.next_point(), w.next_point(), w.next_point()];
         for _ in 0..n {
             out.push(t);
-            let r = rnd() % 16;
+            let r = w.rnd() % 16;
             t = if r == 0 {
-                [walk(&mut rnd), walk(&mut rnd), walk(&mut rnd)]
+                [w.next_point(), w.next_point(), w.next_point()]
             } else if r == 1 {
                 t // a repeated triangle
             } else {
-                let e = if rnd() & 1 == 0 {
+                let e = if w.rnd() & 1 == 0 {
                     StripEdge::BC
                 } else {
                     StripEdge::CA
                 };
-                let v = if r == 2 { t[0] } else { walk(&mut rnd) };
+                let v = if r == 2 { t[0] } else { w.next_point() };
                 next_triangle(&t, e, v)
             };
         }

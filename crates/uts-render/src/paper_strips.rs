@@ -385,34 +385,24 @@ mod tests {
     /// the previous triangle and the next vertex), sometimes any listed
     /// vertices (repeats included: degenerate triangles).
     fn block(seed: u64, n: usize, centre: [i32; 3], step: i32) -> (Vec<[i32; 3]>, Vec<[u16; 4]>) {
-        let mut s = seed | 1;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
-        let mut p = centre;
+        let mut w = crate::test_walk::Walk::new(seed, centre, step);
         let mut pts = Vec::new();
-        let mut walk = |rnd: &mut dyn FnMut() -> u64, pts: &mut Vec<[i32; 3]>| {
-            for a in 0..3 {
-                p[a] += (rnd() % (2 * step as u64 + 1)) as i32 - step;
-            }
-            pts.push(p);
+        let walk = |w: &mut crate::test_walk::Walk, pts: &mut Vec<[i32; 3]>| {
+            pts.push(w.next_point());
             (pts.len() - 1) as u16
         };
         let mut corners = Vec::new();
         let mut cur = [0u16; 3];
         for k in 0..n {
-            let r = rnd() % 16;
+            let r = w.rnd() % 16;
             cur = if k == 0 || r == 0 {
-                [0; 3].map(|_| walk(&mut rnd, &mut pts))
+                [0; 3].map(|_| walk(&mut w, &mut pts))
             } else if r == 1 {
-                [0; 3].map(|_| (rnd() % pts.len() as u64) as u16)
-            } else if rnd() & 1 == 0 {
-                [cur[2], cur[1], walk(&mut rnd, &mut pts)]
+                [0; 3].map(|_| (w.rnd() % pts.len() as u64) as u16)
+            } else if w.rnd() & 1 == 0 {
+                [cur[2], cur[1], walk(&mut w, &mut pts)]
             } else {
-                [cur[0], cur[2], walk(&mut rnd, &mut pts)]
+                [cur[0], cur[2], walk(&mut w, &mut pts)]
             };
             corners.push([cur[0], cur[1], cur[2], 0]);
         }
@@ -430,31 +420,18 @@ mod tests {
         centre: [i32; 3],
         step: i32,
     ) -> (Vec<[i32; 3]>, Vec<[u16; 4]>) {
-        let mut s = seed | 1;
-        let mut rnd = move || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            s
-        };
-        let mut p = centre;
-        let mut walk = |rnd: &mut dyn FnMut() -> u64| {
-            for a in 0..3 {
-                p[a] += (rnd() % (2 * step as u64 + 1)) as i32 - step;
-            }
-            p
-        };
-        let mut pts: Vec<[i32; 3]> = (0..n).map(|_| walk(&mut rnd)).collect();
+        let mut w = crate::test_walk::Walk::new(seed, centre, step);
+        let mut pts: Vec<[i32; 3]> = (0..n).map(|_| w.next_point()).collect();
         let mut corners = Vec::new();
         let mut cur = [0u16; 3];
         for k in 0..n {
             let k16 = k as u16;
-            cur = if k == 0 || rnd() % 16 == 0 {
+            cur = if k == 0 || w.rnd() % 16 == 0 {
                 let b = pts.len() as u16;
-                pts.push(walk(&mut rnd));
-                pts.push(walk(&mut rnd));
+                pts.push(w.next_point());
+                pts.push(w.next_point());
                 [b, b + 1, k16]
-            } else if rnd() & 1 == 0 {
+            } else if w.rnd() & 1 == 0 {
                 [k16 - 1, cur[1], k16]
             } else {
                 [cur[0], k16 - 1, k16]
