@@ -344,15 +344,21 @@ impl ReadAt for std::fs::File {
 
 impl<T: AsRef<[u8]>> ReadAt for std::io::Cursor<T> {
     fn read_exact_at(&mut self, buf: &mut [u8], offset: u64) -> std::io::Result<()> {
-        let data = self.get_ref().as_ref();
-        let at = usize::try_from(offset).unwrap_or(usize::MAX);
-        let src = at
-            .checked_add(buf.len())
-            .and_then(|end| data.get(at..end))
-            .ok_or(std::io::ErrorKind::UnexpectedEof)?;
-        buf.copy_from_slice(src);
-        Ok(())
+        copy_at(self.get_ref().as_ref(), buf, offset)
     }
+}
+
+/// [`ReadAt::read_exact_at`] of bytes in memory: fills `buf` with
+/// `data[offset..]`, or `UnexpectedEof` where that runs past the end (or
+/// the offset overflows).
+pub(crate) fn copy_at(data: &[u8], buf: &mut [u8], offset: u64) -> std::io::Result<()> {
+    let at = usize::try_from(offset).unwrap_or(usize::MAX);
+    let src = at
+        .checked_add(buf.len())
+        .and_then(|end| data.get(at..end))
+        .ok_or(std::io::ErrorKind::UnexpectedEof)?;
+    buf.copy_from_slice(src);
+    Ok(())
 }
 
 /// Decodes a paper payload (`buf` padded, `len_bytes` payload bytes) into

@@ -19,7 +19,7 @@
 use std::fs::File;
 use std::io;
 
-use crate::fast_decode_visit::ReadAt;
+use crate::fast_decode_visit::{copy_at, ReadAt};
 
 /// A read-only mapping of a whole file.
 pub struct MappedFile {
@@ -52,13 +52,7 @@ impl MappedFile {
 
 impl ReadAt for &MappedFile {
     fn read_exact_at(&mut self, buf: &mut [u8], offset: u64) -> io::Result<()> {
-        let at = usize::try_from(offset).unwrap_or(usize::MAX);
-        let src = at
-            .checked_add(buf.len())
-            .and_then(|end| self.map.get(at..end))
-            .ok_or(io::ErrorKind::UnexpectedEof)?;
-        buf.copy_from_slice(src);
-        Ok(())
+        copy_at(&self.map, buf, offset)
     }
 }
 
