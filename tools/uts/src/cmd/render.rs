@@ -390,15 +390,6 @@ fn render_pass(
                 // through its own index reader and draws it at once.
                 let path = a.input.clone();
                 let largest_seen = std::sync::atomic::AtomicU64::new(0);
-                // The largest block so far, per thread and then shared: the
-                // shared word is written only when a thread's own grows
-                // (not once a block from both cores).
-                let note = |seen: &mut u64, n: u64| {
-                    if n > *seen {
-                        *seen = n;
-                        largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
-                    }
-                };
                 // The visitor's block records are copied out of one mapping
                 // of the file that the threads share (made by the first
                 // thread to need it, inside the frame's time), instead of a
@@ -441,11 +432,10 @@ fn render_pass(
                                     reader.map_reader(BufReader::into_inner),
                                     uts_format::DecodedBlock::empty(),
                                     visitor,
-                                    0u64,
                                 )
                             })
                     },
-                    |(reader, b, visitor, seen), i, bufs, keep| {
+                    |(reader, b, visitor), i, bufs, keep| {
                         // A block culled by its stored bounds is read and
                         // checksummed but not decoded; any other decodes
                         // into the thread's reused block, then trades
@@ -472,11 +462,11 @@ fn render_pass(
                             let bounds = bounds_of(&s.bbox_lsb, &s.normal_cone);
                             match visited {
                                 Visited::Decoded => {
-                                    note(seen, n);
+                                    largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
                                     return Ok(Fetched::Strips(bounds));
                                 }
                                 Visited::Culled(n) => {
-                                    note(seen, n);
+                                    largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
                                     return Ok(Fetched::Culled(bounds, n));
                                 }
                                 Visited::Fallback => {}
@@ -488,7 +478,7 @@ fn render_pass(
                             })
                             .map_err(|e| CmdError::Input(format!("{label}: {e}")))?;
                         let n = reader.block_triangles(i as u32).unwrap_or(0);
-                        note(seen, n);
+                        largest_seen.fetch_max(n, std::sync::atomic::Ordering::Relaxed);
                         let bounds = bounds_of(&b.bbox_lsb, &b.normal_cone);
                         if !decoded {
                             return Ok(Fetched::Culled(bounds, n));
