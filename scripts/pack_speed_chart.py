@@ -12,8 +12,10 @@ Usage:
   scripts/pack_speed_chart.py RUN.json [RUN.json ...] [--out docs/pack_speed_vs_size.png] [--label LABEL]
 
 RUN.json: `bench_pack_compare.py MESH ... --cpu-time --json RUN.json` (rates
-per on-CPU second); rows are matched by mesh name, and a codec seen in two
-files keeps the row of the first. With --label, only uts rows whose codec
+per on-CPU second) or `bench_corto.py ... --json RUN.json`; rows are matched
+by mesh name, and a codec seen in two files keeps the row of the first (so
+give the bench_pack_compare run first: the goal comes from its Draco rows).
+Of the other codecs only those matching --others are drawn. With --label, only uts rows whose codec
 starts with that label (a `--codec-bench PATH=LABEL` prefix) are drawn,
 besides the baselines. The `next_into` rows are left out (the iterator's
 rate is the one quoted). Writes the PNG and a JSON of the plotted points
@@ -45,7 +47,8 @@ def load(paths):
     for p in paths:
         with open(p) as f:
             d = json.load(f)
-        for run in d["runs"]:
+        # bench_pack_compare.py writes {"runs": [...]}, bench_corto.py one run.
+        for run in d["runs"] if "runs" in d else [d]:
             m = meshes.setdefault(run["mesh"], {"triangles": run.get("triangles"), "clock": d.get("clock"),
                                                 "rows": {}, "lmax_m": run.get("lmax_m")})
             for r in run["rows"]:
@@ -61,7 +64,7 @@ def strip_label(codec, label):
     return re.sub(r"^\S+ (?=uts )", "", codec)
 
 
-def points(mesh, label):
+def points(mesh, label, others_re):
     rows = mesh["rows"]
     uts = {}
     for codec, r in rows.items():
@@ -73,7 +76,8 @@ def points(mesh, label):
         uts.setdefault(name, r)
     draco = sorted((r for c, r in rows.items() if c.startswith("draco ")),
                    key=lambda r: int(re.search(r"(\d+)-bit", r["codec"]).group(1)))
-    others = [r for c, r in rows.items() if not c.startswith(("draco ", "uts ")) and " uts " not in c]
+    others = [r for c, r in rows.items()
+              if not c.startswith(("draco ", "uts ")) and " uts " not in c and re.search(others_re, c)]
     return uts, draco, others
 
 
@@ -82,6 +86,9 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "pack_speed_vs_size.png"))
     ap.add_argument("--label", help="draw only the uts rows of this --codec-bench label")
+    ap.add_argument("--others", default=r"^meshoptimizer|^corto q=dl round$",
+                    help="regex of the other codecs' rows to draw (default: meshoptimizer, and Corto at the error "
+                         "of uts)")
     a = ap.parse_args()
     import matplotlib
 
@@ -92,7 +99,7 @@ def main():
     fig, axes = plt.subplots(1, len(meshes), figsize=(6.2 * len(meshes), 5.2), squeeze=False)
     summary = {"runs": a.runs, "panels": []}
     for ax, (name, mesh) in zip(axes[0], meshes.items()):
-        uts, draco, others = points(mesh, a.label)
+        uts, draco, others = points(mesh, a.label, a.others)
         d14 = next((r for r in draco if r["codec"] == "draco 14-bit"), None)
         if d14 is None:
             raise SystemExit(f"{name}: no draco 14-bit row to take the goal from")
