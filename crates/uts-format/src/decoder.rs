@@ -36,7 +36,7 @@ use crate::block::{
 };
 use crate::checksum::Crc32;
 use crate::error::FormatError;
-use crate::header::{Header, Transport, HEADER_BYTES};
+use crate::header::{Header, Transport, HEADER_BYTES, MAGIC};
 use crate::trailer::{
     IndexEntry, Totals, END_FIXED_BYTES, FOOTER_BYTES, FOOTER_MAGIC, INDEX_ENTRY_BYTES,
 };
@@ -99,6 +99,27 @@ pub(crate) fn read_full<R: Read>(
         }
     }
     Ok(())
+}
+
+/// Reads the 128-byte file header. A short input whose first bytes are not
+/// the magic is [`FormatError::BadMagic`] (not a packed file at all, such as
+/// a small mesh file), not a truncated header.
+pub(crate) fn read_header_bytes<R: Read>(r: &mut R) -> Result<[u8; HEADER_BYTES], FormatError> {
+    let mut hb = [0u8; HEADER_BYTES];
+    match read_full(r, &mut hb, 0, "file header") {
+        Ok(()) => Ok(hb),
+        Err(FormatError::Truncated { got, .. })
+            if got > 0 && {
+                let n = (got as usize).min(MAGIC.len());
+                hb[..n] != MAGIC[..n]
+            } =>
+        {
+            Err(FormatError::BadMagic {
+                found: [hb[0], hb[1], hb[2], hb[3]],
+            })
+        }
+        Err(e) => Err(e),
+    }
 }
 
 /// Reads a block record's payload incrementally into `buf` (cleared first;
@@ -198,8 +219,7 @@ pub struct BlockReader<R: Read> {
 impl<R: Read> BlockReader<R> {
     /// Reads and checks the file header; blocks follow through the iterator.
     pub fn open(mut r: R) -> Result<BlockReader<R>, FormatError> {
-        let mut hb = [0u8; HEADER_BYTES];
-        read_full(&mut r, &mut hb, 0, "file header")?;
+        let hb = read_header_bytes(&mut r)?;
         let header = Header::from_bytes(&hb)?;
         let src = match header.transport {
             Transport::Raw => Source::Raw(r),
@@ -457,3 +477,29 @@ impl<R: Read> Iterator for BlockReader<R> {
 }
 
 impl<R: Read> std::iter::FusedIterator for BlockReader<R> {}
+
+#[cfg(test)]
+mod header_read_tests {
+    use super::*;
+
+    #[test]
+    fn a_short_input_without_the_magic_is_not_a_truncated_header() {
+        // A 60-byte OBJ was "truncated input: file header needs 128 bytes".
+        let obj = b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        assert!(matches!(
+            read_header_bytes(&mut &obj[..]),
+            Err(FormatError::BadMagic { found }) if found == *b"v 0 "
+        ));
+        assert!(matches!(
+            read_header_bytes(&mut &b"x"[..]),
+            Err(FormatError::BadMagic { .. })
+        ));
+        // A valid prefix cut short, and an empty input, stay truncated.
+        for cut in [&b""[..], &b"UT"[..], &b"UTSF\x03\x00"[..]] {
+            assert!(matches!(
+                read_header_bytes(&mut &cut[..]),
+                Err(FormatError::Truncated { .. })
+            ));
+        }
+    }
+}

@@ -337,7 +337,14 @@ impl Header {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err(bad(field, off, v, "a finite number > 0"))
+                // Scientific where plain would print hundreds of digits
+                // (a negative 1e300).
+                let shown = if v.is_finite() && v != 0.0 && !(1e-4..1e9).contains(&v.abs()) {
+                    format!("{v:e}")
+                } else {
+                    v.to_string()
+                };
+                Err(bad(field, off, shown, "a finite number > 0"))
             }
         };
         let dl_m = positive("dl_m", 40)?;
@@ -484,6 +491,15 @@ mod tests {
         p.transport = Transport::Raw;
         p.version = 3;
         assert!(Header::from_bytes(&p.to_bytes()).is_err());
+    }
+
+    #[test]
+    fn an_out_of_range_float_field_is_shown_briefly() {
+        // A dl of -1e300 (CRC recomputed) was shown with all 301 digits.
+        let mut h = sample();
+        h.lattice.dl_m = -1e300;
+        let e = Header::from_bytes(&h.to_bytes()).unwrap_err().to_string();
+        assert!(e.contains("`dl_m` is -1e300,") && e.len() < 200, "{e}");
     }
 
     #[test]

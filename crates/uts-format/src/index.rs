@@ -37,8 +37,7 @@ impl<R: Read + Seek> IndexedReader<R> {
     /// Reads the header, the footer, the end record and the index. The
     /// index allocation is checked against the file length first.
     pub fn open(mut r: R) -> Result<IndexedReader<R>, FormatError> {
-        let mut hb = [0u8; HEADER_BYTES];
-        read_full(&mut r, &mut hb, 0, "file header")?;
+        let hb = crate::decoder::read_header_bytes(&mut r)?;
         let header = Header::from_bytes(&hb)?;
         if header.transport != Transport::Raw {
             return Err(FormatError::NoRandomAccess(

@@ -26,10 +26,22 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
         Some(d) if !d.as_os_str().is_empty() => d,
         _ => Path::new("."),
     };
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".uts-write-")
-        .suffix(".tmp")
-        .tempfile_in(dir)?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".uts-write-").suffix(".tmp");
+    // A temporary file is private (0600) by default; the result is an
+    // ordinary output, so it gets what a plain create would give (0666
+    // less the umask), or the permissions of the file it replaces.
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir)?;
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_file() {
+            tmp.as_file().set_permissions(meta.permissions())?;
+        }
+    }
     tmp.write_all(bytes)?;
     tmp.as_file().sync_all()?;
     tmp.persist(path).map_err(|e| e.error)?;
@@ -63,6 +75,30 @@ mod tests {
         write_atomically(null, b"discarded").unwrap();
         let t = std::fs::metadata(null).unwrap().file_type();
         assert!(t.is_char_device(), "/dev/null was replaced: {t:?}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn a_new_file_is_not_private_and_a_replaced_one_keeps_its_mode() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("new.ply");
+        write_atomically(&p, b"x").unwrap();
+        // Whatever the umask, a plain create is never narrower than the
+        // umask allows; the old code gave 0600 under the usual 022.
+        let created = std::fs::File::create(dir.path().join("plain")).unwrap();
+        let plain = created.metadata().unwrap().permissions().mode() & 0o777;
+        let mode = std::fs::metadata(&p).unwrap().permissions().mode() & 0o777;
+        assert_eq!(
+            mode, plain,
+            "new file mode {mode:o}, a plain create gives {plain:o}"
+        );
+        let q = dir.path().join("old.ply");
+        std::fs::write(&q, b"old").unwrap();
+        std::fs::set_permissions(&q, std::fs::Permissions::from_mode(0o640)).unwrap();
+        write_atomically(&q, b"new").unwrap();
+        let mode = std::fs::metadata(&q).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640);
     }
 
     #[test]

@@ -104,8 +104,9 @@ pub enum ReadErrorKind {
     },
     /// A vertex coordinate is NaN or infinite.
     #[error(
-        "{}vertex {vertex} has a non-finite coordinate ({value}); coordinates must be finite numbers",
-        at.prefix()
+        "{}vertex {vertex} has a non-finite coordinate ({}); coordinates must be finite numbers",
+        at.prefix(),
+        non_finite_value(*value)
     )]
     NonFinite {
         /// Where the vertex is defined.
@@ -268,4 +269,15 @@ pub(crate) fn excerpt(token: &str) -> String {
         s.push('…');
     }
     s
+}
+
+/// How [`ReadErrorKind::NonFinite`] shows the value: NaN and infinities as
+/// they are, a number that is finite but beyond `f32` (a `1e300` in a PLY
+/// `double`) in scientific notation with the reason, not its 300 digits.
+fn non_finite_value(v: f64) -> String {
+    if v.is_finite() {
+        format!("{v:e}, beyond the f32 range")
+    } else {
+        format!("{v}")
+    }
 }

@@ -169,9 +169,17 @@ impl Camera {
         if dist.is_nan() || dist <= 0.0 {
             return Err(CameraError::Degenerate("eye and look-at coincide"));
         }
+        if !dist.is_finite() {
+            return Err(CameraError::Degenerate(
+                "the eye-to-look-at distance overflows a 64-bit float",
+            ));
+        }
         let forward = view / dist;
         let right = forward.cross(DVec3::from(self.up));
         let up_len = DVec3::from(self.up).length();
+        if up_len == 0.0 {
+            return Err(CameraError::Degenerate("up is the zero vector"));
+        }
         if right.length() <= 1e-9 * up_len || right.length() == 0.0 || right.is_nan() {
             return Err(CameraError::Degenerate(
                 "up is parallel to the view direction",
@@ -278,5 +286,19 @@ mod tests {
         c = cam(4, 2);
         c.eye_m[0] = f64::NAN;
         assert!(matches!(c.ray_grid(1), Err(CameraError::NonFinite { .. })));
+    }
+
+    #[test]
+    fn a_zero_up_and_an_overflowing_distance_are_named() {
+        // Both were reported as "up is parallel to the view direction".
+        let mut c = cam(4, 2);
+        c.up = [0.0; 3];
+        let e = c.ray_grid(1).unwrap_err().to_string();
+        assert!(e.contains("up is the zero vector"), "{e}");
+        let mut c = cam(4, 2);
+        c.eye_m = [1e300, 0.0, 0.0];
+        c.look_at_m = [-1e300, 0.0, 0.0];
+        let e = c.ray_grid(1).unwrap_err().to_string();
+        assert!(e.contains("overflows"), "{e}");
     }
 }

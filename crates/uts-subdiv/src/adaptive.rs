@@ -59,10 +59,42 @@ pub const MAX_EDGE_COUNT: u32 = 1 << 20;
 
 const FLAG: u32 = 1 << 31;
 
+/// The spacing of `f32` values at coordinates up to `max_abs_coord_m`
+/// (metres): the relative unit there, and never less than the smallest
+/// subnormal step `2^-149`, the absolute spacing of the tiniest values.
+pub fn f32_spacing_m(max_abs_coord_m: f64) -> f64 {
+    (max_abs_coord_m * f32::EPSILON as f64).max(f64::from(f32::from_bits(1)))
+}
+
 /// The target edge length: Lmax less a margin for rounding the output
 /// coordinates to `f32`.
 pub fn target_length_m(lmax_m: f64, max_abs_coord_m: f64) -> f64 {
-    lmax_m * (1.0 - 1e-6) - 4.0 * max_abs_coord_m * f32::EPSILON as f64
+    lmax_m * (1.0 - 1e-6) - 4.0 * f32_spacing_m(max_abs_coord_m)
+}
+
+/// Smallest target, in units of [`f32_spacing_m`], that the tessellation
+/// is run for: below it neighbouring output points round onto the same
+/// `f32` values and refinement cannot reach Lmax (a 1 m grid at a 1e5 m
+/// offset failed condition (1) at 0.5 units and passed at 1).
+pub const MIN_TARGET_SPACINGS: f64 = 2.0;
+
+/// [`target_length_m`], or [`SubdivError::LmaxBelowPrecision`] when it is
+/// less than [`MIN_TARGET_SPACINGS`] `f32` steps at the mesh's coordinates.
+///
+/// # Errors
+/// [`SubdivError::LmaxBelowPrecision`].
+pub fn checked_target_m(lmax_m: f64, max_abs_coord_m: f64) -> Result<f64, SubdivError> {
+    let spacing = f32_spacing_m(max_abs_coord_m);
+    let target = target_length_m(lmax_m, max_abs_coord_m);
+    if target.is_nan() || target < MIN_TARGET_SPACINGS * spacing {
+        return Err(SubdivError::LmaxBelowPrecision {
+            lmax_m,
+            max_abs_coord_m,
+            spacing_m: spacing,
+            min_lmax_m: (4.0 + MIN_TARGET_SPACINGS) * spacing / (1.0 - 1e-6),
+        });
+    }
+    Ok(target)
 }
 
 /// Per-edge plan: split count, stretch of the curve. (What the schemes
@@ -140,10 +172,7 @@ pub fn run(
         .positions
         .iter()
         .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-    let target = target_length_m(lmax_m, max_abs);
-    if target.is_nan() || target <= 0.0 {
-        return Err(SubdivError::BadLmax { lmax_m });
-    }
+    let target = checked_target_m(lmax_m, max_abs)?;
     let tris = &prep.mesh.triangles;
     // A rigorous lower bound first, in O(T): no triangle with every edge at
     // most the target is larger than the equilateral one, so the output

@@ -135,6 +135,16 @@ impl SubdivOptions {
     }
 }
 
+/// A length as an error message shows it: plain where that is short,
+/// scientific where plain would run to dozens of digits (`1e-300`).
+fn readable(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 /// Why [`subdivide`] refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[non_exhaustive]
@@ -143,16 +153,34 @@ pub enum SubdivError {
     #[error("invalid input mesh: {0}")]
     InvalidMesh(#[from] MeshError),
     /// Lmax is not a positive finite length.
-    #[error("Lmax must be a positive, finite length in metres, got {lmax_m}")]
+    #[error("Lmax must be a positive, finite length in metres, got {}", readable(*lmax_m))]
     BadLmax {
         /// The value given.
         lmax_m: f64,
     },
+    /// Lmax is too close to the spacing of `f32` positions at the mesh's
+    /// coordinates for the output to meet it after rounding.
+    #[error(
+        "Lmax = {} m is too small for f32 positions at coordinates up to {} m (their \
+         spacing there is {:.3e} m): Lmax must be at least {:.4e} m; use a larger Lmax, or \
+         move the mesh nearer the origin",
+        readable(*lmax_m), readable(*max_abs_coord_m), spacing_m, min_lmax_m
+    )]
+    LmaxBelowPrecision {
+        /// The value given, metres.
+        lmax_m: f64,
+        /// The largest absolute coordinate of the mesh, metres.
+        max_abs_coord_m: f64,
+        /// The `f32` spacing there, metres.
+        spacing_m: f64,
+        /// The smallest Lmax accepted for this mesh, metres.
+        min_lmax_m: f64,
+    },
     /// The output would exceed the triangle limit.
     #[error(
-        "subdividing to Lmax = {lmax_m} m would produce {} {predicted} triangles, over the \
+        "subdividing to Lmax = {} m would produce {} {predicted} triangles, over the \
          limit of {limit}; raise --max-triangles or use a larger Lmax (a farther view)",
-        if *exact { "exactly" } else { "at least" }
+        readable(*lmax_m), if *exact { "exactly" } else { "at least" }
     )]
     TooManyTriangles {
         /// Predicted output triangles (exact, or a lower bound).
@@ -181,6 +209,16 @@ pub enum SubdivError {
         pb: [f32; 3],
         /// How many triangles use it.
         faces: u32,
+    },
+    /// Every input triangle has a repeated corner (after welding by exact
+    /// position), so nothing is left to subdivide.
+    #[error(
+        "all {triangles} input triangle(s) are degenerate (two or three corners at the same \
+         position): nothing is left to subdivide"
+    )]
+    AllDegenerate {
+        /// Input triangles.
+        triangles: u64,
     },
     /// A broken internal invariant (a bug, not bad input).
     #[error("internal error: {0}")]
@@ -225,6 +263,11 @@ pub fn subdivide(
     input.validate()?;
     let t0 = Instant::now();
     let prep = normals::prepare(input, opts.normals, opts.crease_angle_rad);
+    if prep.mesh.triangles.is_empty() {
+        return Err(SubdivError::AllDegenerate {
+            triangles: input.triangle_count() as u64,
+        });
+    }
     if opts.non_manifold == NonManifoldPolicy::Refuse {
         if let Some(e) = prep.edges.edges.iter().find(|e| e.face_count > 2) {
             let [a, b] = e.v;

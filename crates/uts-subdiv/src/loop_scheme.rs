@@ -17,7 +17,7 @@ use std::time::Instant;
 use glam::{DVec3, Vec3};
 use uts_mesh::{Edges, Mesh};
 
-use crate::adaptive::target_length_m;
+use crate::adaptive::checked_target_m;
 use crate::normals::Prepared;
 use crate::{GenStats, SubdivError};
 
@@ -108,7 +108,7 @@ pub fn run(
         .positions
         .iter()
         .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-    let target = target_length_m(lmax_m, max_abs);
+    let target = checked_target_m(lmax_m, max_abs)?;
     let mut pos = prep.positions.clone();
     let mut tris = prep.mesh.triangles.clone();
     let mut levels = 0;

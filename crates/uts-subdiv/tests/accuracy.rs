@@ -285,3 +285,50 @@ fn extreme_lmax_larger_than_the_mesh_copies_it() {
     let r = run(&ico, 10.0, Scheme::Arc);
     assert_eq!(r.report.output_triangles, 20);
 }
+
+#[test]
+fn lmax_below_the_f32_spacing_is_refused_and_subnormal_meshes_meet_it() {
+    // A triangle at a 1e5 m offset: f32 spacing there is 7.8e-3 m, and an
+    // Lmax of 0.05 m failed condition (1) instead of being refused.
+    let o = 1e5f32;
+    let far = Mesh::new(
+        vec![
+            Vec3::new(o, o, o),
+            Vec3::new(o + 1.0, o, o),
+            Vec3::new(o, o + 1.0, o),
+        ],
+        vec![[0, 1, 2]],
+    );
+    let e = subdivide(&far, &SubdivOptions::new(0.05), None).unwrap_err();
+    assert!(
+        matches!(e, SubdivError::LmaxBelowPrecision { min_lmax_m, .. } if min_lmax_m > 0.05),
+        "{e}"
+    );
+    let ok = subdivide(&far, &SubdivOptions::new(0.1), None).unwrap();
+    assert!(ok.report.output.longest_edge_over_lmax <= 1.0);
+    // Subnormal coordinates: the margin covers their absolute spacing
+    // (2^-149); the longest edge was 1.0077 Lmax.
+    let d = 1e-40f32;
+    let tiny = Mesh::new(
+        vec![Vec3::ZERO, Vec3::new(d, 0.0, 0.0), Vec3::new(0.0, d, 0.0)],
+        vec![[0, 1, 2]],
+    );
+    let r = subdivide(&tiny, &SubdivOptions::new(1.754278e-43), None).unwrap();
+    assert!(
+        r.report.output.longest_edge_over_lmax <= 1.0,
+        "{}",
+        r.report.output.longest_edge_over_lmax
+    );
+}
+
+#[test]
+fn only_degenerate_triangles_is_a_typed_error() {
+    let m = Mesh::new(
+        vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+        vec![[0, 0, 1], [1, 2, 2]],
+    );
+    assert!(matches!(
+        subdivide(&m, &SubdivOptions::new(0.1), None),
+        Err(SubdivError::AllDegenerate { triangles: 2 })
+    ));
+}

@@ -114,7 +114,7 @@ pub enum ViewError {
         value: u32,
     },
     /// A number is NaN, infinite or outside its range.
-    #[error("{name} = {value} is outside {expected}")]
+    #[error("{name} = {} is outside {expected}", readable(*value))]
     OutOfRange {
         /// Field name with unit, e.g. `dmin_m`.
         name: &'static str,
@@ -123,6 +123,16 @@ pub enum ViewError {
         /// The accepted range, e.g. "(0, 1e9] m".
         expected: String,
     },
+}
+
+/// A number as an error message shows it: plain where that is short,
+/// scientific where plain would run to dozens of digits (`1e300`, `1e-30`).
+pub fn readable(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
 }
 
 /// One layer of a view profile: every field optional; see the module docs

@@ -136,8 +136,8 @@ pub struct CameraArgs {
     /// Eye distance from the look-at point, metres.
     #[arg(long, value_name = "M", allow_negative_numbers = true)]
     pub distance_m: Option<f64>,
-    /// Direction from the look-at point to the eye.
-    #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
+    /// Direction from the look-at point to the eye (not zero).
+    #[arg(long, value_name = "X,Y,Z", value_parser = parse_direction, allow_negative_numbers = true)]
     pub dir: Option<[f64; 3]>,
     /// Eye position, metres (overrides --distance-m and --dir).
     #[arg(long, value_name = "X,Y,Z", value_parser = parse_vec3, allow_negative_numbers = true)]
@@ -187,6 +187,18 @@ fn parse_vec3(s: &str) -> Result<[f64; 3], String> {
         [x, y, z] if v.iter().all(|c| c.is_finite()) => Ok([x, y, z]),
         _ => Err(format!("expected three finite numbers X,Y,Z, got {s:?}")),
     }
+}
+
+/// `--dir`: three finite numbers, not all zero (a zero direction has no
+/// eye to place; it was silently replaced by +z).
+fn parse_direction(s: &str) -> Result<[f64; 3], String> {
+    let v = parse_vec3(s)?;
+    if v.iter().all(|&c| c == 0.0) {
+        return Err(format!(
+            "the direction {s:?} is zero; give a non-zero X,Y,Z"
+        ));
+    }
+    Ok(v)
 }
 
 /// Runs `uts cost`.

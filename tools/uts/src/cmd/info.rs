@@ -52,7 +52,15 @@ pub fn run(args: Args) -> CmdResult {
     if crate::cmd::info_uts::is_uts(&args.file) {
         return crate::cmd::info_uts::run(&args.file, args.json);
     }
-    run_mesh(&args)
+    match run_mesh(&args) {
+        // A `.uts` file that is not a mesh either (empty, or cut short
+        // before its magic): the packed reader's error says what is wrong,
+        // where "cannot tell the mesh format" would not.
+        Err(_) if crate::cmd::info_uts::has_uts_extension(&args.file) => {
+            crate::cmd::info_uts::run(&args.file, args.json)
+        }
+        r => r,
+    }
 }
 
 fn run_mesh(args: &Args) -> CmdResult {

@@ -214,6 +214,12 @@ pub fn is_uts(path: &Path) -> bool {
         && m == uts_format::header::MAGIC
 }
 
+/// Whether the file name ends in `.uts` (any case).
+pub fn has_uts_extension(path: &Path) -> bool {
+    path.extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("uts"))
+}
+
 /// Runs `uts info` on a packed file.
 pub fn run(path: &Path, json: bool) -> CmdResult {
     let i = summarize(path)?;

@@ -160,7 +160,7 @@ pub fn run(args: Args) -> CmdResult {
         .collect();
     let size = ObjectSize::from_points(&points, mesh.area_m2())
         .ok_or_else(|| CmdError::Input(format!("{}: no finite vertex", args.input.display())))?;
-    let profile = args.view.resolve(Some(size.l_ts_m))?;
+    let profile = args.view.resolve_for(&args.input, size.l_ts_m)?;
     let (lmax_m, lmax_source, view) = match args.lmax {
         Some(l) => (l, "--lmax", None),
         None => {

@@ -255,9 +255,15 @@ fn open(input: &Path) -> Result<(Source, f64), CmdError> {
     let mut bytes = head;
     r.read_to_end(&mut bytes)
         .map_err(|e| CmdError::Input(format!("cannot read {label}: {e}")))?;
-    let format = uts_io::Format::from_extension(input)
-        .or_else(|| uts_io::Format::sniff(&bytes))
-        .ok_or_else(|| {
+    let format = uts_io::Format::from_extension(input).or_else(|| uts_io::Format::sniff(&bytes));
+    if format.is_none() && crate::cmd::info_uts::has_uts_extension(input) {
+        // Named as a packed file but without its magic (empty, cut short):
+        // the packed reader's error says what is wrong.
+        if let Err(e) = BlockReader::open(Cursor::new(&bytes)) {
+            return Err(CmdError::Input(format!("{label}: {e}")));
+        }
+    }
+    let format = format.ok_or_else(|| {
             CmdError::Input(format!(
                 "{label} is neither a packed UTS file (magic UTSF) nor a mesh format uts reads; pack it with `uts pack` or give an OBJ/PLY/STL/glTF file"
             ))
@@ -289,17 +295,41 @@ fn build_camera(a: &Args, centre: DVec3, radius_m: f64) -> Result<Camera, CmdErr
         None => CameraFile::default(),
     };
     let fov = a.fov.or(file.fov).unwrap_or(40.0);
+    // Checked before the default eye is placed from it, so that a bad
+    // angle is named as such (a NaN would otherwise surface as a NaN eye).
+    if !(fov > 0.0 && fov < 180.0) {
+        return Err(CmdError::input(uts_render::CameraError::Fov(fov)));
+    }
     let eye = a.eye.or(file.eye.map(DVec3::from));
     let look = a.look_at.or(file.look_at.map(DVec3::from));
     let up = a.up.or(file.up.map(DVec3::from)).unwrap_or(DVec3::Y);
     let (eye, look) = match (eye, look) {
         (Some(e), Some(l)) => (e, l),
         (None, None) => {
-            let dist = radius_m.max(1e-9) / (0.5 * fov.clamp(1.0, 179.0).to_radians()).sin();
-            (
-                centre + DVec3::new(0.25, 0.2, 1.0).normalize() * dist,
-                centre,
-            )
+            // The object's own radius, however small (a 1e-30 m object is
+            // framed like a 1 m one; the old floor of 1e-9 m put its eye
+            // 1e21 sizes away); a point object gets a nominal one. The
+            // floor is now 1e-9 of the centre's coordinates where they are
+            // below 1 m (so the eye stays distinct from the centre in f64;
+            // 1e-9 m beyond), and never below 1e-150 m, whose square is
+            // still a normal f64 (a subnormal distance squares to zero).
+            let radius = if radius_m > 0.0 && radius_m.is_finite() {
+                radius_m
+            } else {
+                1e-9
+            }
+            .max(1e-9 * centre.abs().max_element().min(1.0))
+            .max(1e-150);
+            let dist = radius / (0.5 * fov.clamp(1.0, 179.0).to_radians()).sin();
+            let eye = centre + DVec3::new(0.25, 0.2, 1.0).normalize() * dist;
+            if !eye.is_finite() {
+                return Err(CmdError::Input(format!(
+                    "{}: no default camera for an object of radius {radius_m:e} m centred at {centre:?} \
+                     (the eye would not be finite); give --eye and --look-at",
+                    a.input.display()
+                )));
+            }
+            (eye, centre)
         }
         (Some(e), None) => (e, centre),
         (None, Some(_)) => {

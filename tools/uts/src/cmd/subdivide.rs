@@ -262,7 +262,7 @@ pub fn run(args: Args) -> CmdResult {
                         input.display()
                     ))
                 })?;
-            let profile = args.view.resolve(Some(size.l_ts_m))?;
+            let profile = args.view.resolve_for(input, size.l_ts_m)?;
             let dmin = profile.dmin_or_fit_m(size.l_ts_m);
             (
                 uts_view::lmax_m(dmin, profile.alpha_rad),

@@ -92,6 +92,18 @@ pub fn run(args: Args) -> CmdResult {
         .iter()
         .map(|&q| header.lattice.dequantize(q).as_vec3())
         .collect();
+    // The header's origin and dl are each finite, but together they can
+    // place a lattice point beyond the f32 range of a mesh file: that is
+    // the input's fault, so it is named (the writer would blame the output).
+    if let Some((q, _)) = pts.iter().zip(&positions).find(|(_, p)| !p.is_finite()) {
+        return Err(CmdError::Input(format!(
+            "{name}: lattice point {q:?} decodes to {:?} m, outside the range of f32 mesh \
+             coordinates (header origin_m {:?}, dl_m {:e})",
+            header.lattice.dequantize(*q).to_array(),
+            header.lattice.origin_m,
+            header.lattice.dl_m
+        )));
+    }
     let mesh = Mesh::new(positions, triangles);
     uts_io::write_mesh(&args.output, &mesh).map_err(CmdError::input)?;
     let r = UnpackReport {

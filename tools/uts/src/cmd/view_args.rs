@@ -20,6 +20,9 @@ use uts_view::{AlphaFrom, ViewProfile, ViewSpec};
 
 use crate::error::CmdError;
 
+/// The name `uts_view` gives the object size in its range errors.
+const OBJECT_SIZE: &str = "object size l_TS";
+
 /// How alpha is derived from the screen (`--alpha-from`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum AlphaFromArg {
@@ -123,5 +126,26 @@ impl ViewArgs {
     /// Every problem is a [`CmdError::Input`] (exit code 2).
     pub fn resolve(&self, object_size_m: Option<f64>) -> Result<ViewProfile, CmdError> {
         self.spec()?.resolve(object_size_m).map_err(CmdError::input)
+    }
+
+    /// [`ViewArgs::resolve`] for the object of the mesh file `input`: an
+    /// object size out of range is the file's problem, so the message names
+    /// the file (the other errors are the flags' or the profile file's).
+    pub fn resolve_for(
+        &self,
+        input: &std::path::Path,
+        object_size_m: f64,
+    ) -> Result<ViewProfile, CmdError> {
+        self.spec()?
+            .resolve(Some(object_size_m))
+            .map_err(|e| match e {
+                uts_view::ViewError::OutOfRange { name, .. } if name == OBJECT_SIZE => {
+                    CmdError::Input(format!(
+                        "{}: {e} (the size of the object its vertices span)",
+                        input.display()
+                    ))
+                }
+                e => CmdError::input(e),
+            })
     }
 }
