@@ -5,7 +5,7 @@
 # decoder of the same bitstream on this core.
 #
 # Usage:
-#   scripts/decode_floor.sh [--reps N] [--rounds R] FILE.uts [FILE.uts ...]
+#   scripts/decode_floor.sh [--reps N] [--rounds R] [--callgrind] FILE.uts [FILE.uts ...]
 #
 # FILE.uts: `uts pack ... --profile compact2 --zstd 19` files (transport 2).
 # Builds decode_bench four times from a scratch worktree of HEAD with
@@ -18,15 +18,20 @@
 # The outputs of the last three are wrong on purpose: they are measurements,
 # not decoders. Each variant runs `decode_bench REPS FILE` pinned to core 1,
 # the four alternating, R rounds; the table keeps each one's best
-# iterator rate (M triangles per on-CPU second, thread CPU clock).
+# iterator rate (M triangles per on-CPU second, thread CPU clock). With
+# --callgrind, each variant also decodes each file once under valgrind's
+# callgrind (`decode_bench 1`: one iterator and one `next_into` decode) and
+# the whole run's instructions per decoded triangle are printed.
 set -euo pipefail
 reps=20
 rounds=3
+callgrind=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --reps) reps="$2"; shift 2 ;;
     --rounds) rounds="$2"; shift 2 ;;
-    -h|--help) sed -n '2,22p' "$0"; exit 0 ;;
+    --callgrind) callgrind=1; shift ;;
+    -h|--help) sed -n '2,26p' "$0"; exit 0 ;;
     *) break ;;
   esac
 done
@@ -62,5 +67,14 @@ for f in "$@"; do
     printf '  %-9s %7.1f M triangles per CPU-second  (%.2fx full)\n' "$v" "${best[$v]}" \
       "$(python3 -c "print(${best[$v]} / ${best[full]})")"
   done
+  if [[ $callgrind == 1 ]]; then
+    for v in "${order[@]}"; do
+      tri=$("$work/db-$v" 1 "$f" | python3 -c 'import json,sys; print(json.loads(sys.stdin.read())["triangles"])')
+      ir=$(valgrind --tool=callgrind --callgrind-out-file="$work/cg.out" "$work/db-$v" 1 "$f" 2>&1 >/dev/null |
+           sed -n 's/.*Collected : \([0-9]*\).*/\1/p')
+      printf '  %-9s %7.0f instructions per triangle (callgrind, whole run)\n' "$v" \
+        "$(python3 -c "print($ir / (2 * $tri))")"
+    done
+  fi
   unset best
 done

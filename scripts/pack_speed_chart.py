@@ -86,9 +86,9 @@ def main():
     ap.add_argument("runs", nargs="+")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs", "pack_speed_vs_size.png"))
     ap.add_argument("--label", help="draw only the uts rows of this --codec-bench label")
-    ap.add_argument("--others", default=r"^meshoptimizer|^corto q=dl round$",
+    ap.add_argument("--others", default=r"^meshoptimizer|^corto q=dl round, heap malloc$",
                     help="regex of the other codecs' rows to draw (default: meshoptimizer, and Corto at the error "
-                         "of uts)")
+                         "of uts, its best allocation)")
     a = ap.parse_args()
     import matplotlib
 

@@ -44,6 +44,9 @@ pub mod tessellate;
 use std::time::Instant;
 
 use uts_mesh::{Mesh, MeshError};
+// Lengths in error messages: plain where short, scientific where plain
+// would run to dozens of digits (`1e-300`).
+use uts_view::profile::readable;
 
 pub use normals::{NormalSource, NormalStats};
 pub use report::{Phases, SubdivReport};
@@ -132,16 +135,6 @@ impl SubdivOptions {
     pub fn with_non_manifold(mut self, p: NonManifoldPolicy) -> Self {
         self.non_manifold = p;
         self
-    }
-}
-
-/// A length as an error message shows it: plain where that is short,
-/// scientific where plain would run to dozens of digits (`1e-300`).
-fn readable(v: f64) -> String {
-    if v != 0.0 && v.is_finite() && !(1e-4..1e9).contains(&v.abs()) {
-        format!("{v:e}")
-    } else {
-        format!("{v}")
     }
 }
 
