@@ -16,7 +16,10 @@
 #   +no-crc   also no bit-packed rebuild of the payload and no block CRC
 #   +no-emit  also no triangle written (the output holds the right count)
 # The outputs of the last three are wrong on purpose: they are measurements,
-# not decoders. Each variant runs `decode_bench REPS FILE` pinned to core 1,
+# not decoders. The patch was made against the decoder of commit fb26197
+# (unchanged since); if a later change to fast_decode_compact2.rs or
+# fast_decode_split.rs makes `git apply` refuse it, the script stops there
+# and the patch must be redone by hand. Each variant runs `decode_bench REPS FILE` pinned to core 1,
 # the four alternating, R rounds; the table keeps each one's best
 # iterator rate (M triangles per on-CPU second, thread CPU clock). With
 # --callgrind, each variant also decodes each file once under valgrind's
