@@ -3,19 +3,15 @@
 
 mod support;
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
-use support::{code, json, stderr, stdout, uts, write_obj};
+use support::{code, json, s, stderr, stdout, uts, write_obj};
 
 fn setup() -> (tempfile::TempDir, PathBuf) {
     let dir = tempfile::tempdir().unwrap();
     let obj = dir.path().join("sphere.obj");
     write_obj(&obj, &uts_mesh::procedural::icosphere(4));
     (dir, obj)
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
 }
 
 #[test]

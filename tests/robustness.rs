@@ -6,10 +6,21 @@ mod support;
 
 use std::path::{Path, PathBuf};
 
-use support::{code, json, stderr, uts};
+use support::{code, json, s, stderr, uts};
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+/// `uts render INPUT -o PNG` at 64 x 48, with `extra` flags.
+fn render_small(input: &Path, png: &Path, extra: &[&str]) -> std::process::Output {
+    let args = [
+        "render",
+        s(input),
+        "-o",
+        s(png),
+        "--width",
+        "64",
+        "--height",
+        "48",
+    ];
+    uts(&[&args[..], extra].concat())
 }
 
 /// Writes an OBJ from positions (printed with `{:?}`, so subnormals and
@@ -132,19 +143,7 @@ fn a_tiny_object_renders_with_the_default_camera() {
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     for input in [&packed, &t] {
         let png = dir.path().join("t.png");
-        let o = uts(&[
-            "render",
-            s(input),
-            "-o",
-            s(&png),
-            "--width",
-            "64",
-            "--height",
-            "48",
-            "--culling",
-            "none",
-            "--json",
-        ]);
+        let o = render_small(input, &png, &["--culling", "none", "--json"]);
         assert_eq!(code(&o), 0, "{}", stderr(&o));
         assert!(json(&o)["pixels_covered"].as_u64().unwrap() > 0);
     }
@@ -175,20 +174,10 @@ fn render_names_a_nan_field_of_view_and_a_zero_up_vector() {
     let dir = tempfile::tempdir().unwrap();
     let p = packed_tetra(dir.path());
     let png = dir.path().join("t.png");
-    let base = [
-        "render",
-        s(&p),
-        "-o",
-        s(&png),
-        "--width",
-        "64",
-        "--height",
-        "48",
-    ];
-    let o = uts(&[&base[..], &["--fov", "nan"]].concat());
+    let o = render_small(&p, &png, &["--fov", "nan"]);
     assert_eq!(code(&o), 2);
     assert!(stderr(&o).contains("field of view NaN"), "{}", stderr(&o));
-    let o = uts(&[&base[..], &["--up", "0,0,0"]].concat());
+    let o = render_small(&p, &png, &["--up", "0,0,0"]);
     assert_eq!(code(&o), 2);
     assert!(
         stderr(&o).contains("up is the zero vector"),
@@ -236,16 +225,7 @@ fn unpack_names_the_input_when_its_lattice_overflows_f32() {
     )
     .unwrap();
     let png = dir.path().join("s.png");
-    let o = uts(&[
-        "render",
-        s(&small),
-        "-o",
-        s(&png),
-        "--width",
-        "64",
-        "--height",
-        "48",
-    ]);
+    let o = render_small(&small, &png, &[]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let huge = dir.path().join("huge.uts");
     std::fs::write(
@@ -254,16 +234,7 @@ fn unpack_names_the_input_when_its_lattice_overflows_f32() {
     )
     .unwrap();
     let png = dir.path().join("t.png");
-    let o = uts(&[
-        "render",
-        s(&huge),
-        "-o",
-        s(&png),
-        "--width",
-        "64",
-        "--height",
-        "48",
-    ]);
+    let o = render_small(&huge, &png, &[]);
     assert_eq!(code(&o), 2);
     assert!(
         stderr(&o).contains("give --eye and --look-at"),

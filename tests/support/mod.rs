@@ -9,6 +9,11 @@ pub fn uts_bin() -> PathBuf {
     PathBuf::from(env!("CARGO_BIN_EXE_uts"))
 }
 
+/// A path as a `uts` argument (the tests' paths are UTF-8).
+pub fn s(p: &std::path::Path) -> &str {
+    p.to_str().unwrap()
+}
+
 /// Runs `uts` with the given arguments and returns its output.
 pub fn uts(args: &[&str]) -> Output {
     Command::new(uts_bin())

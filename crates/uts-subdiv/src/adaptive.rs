@@ -97,6 +97,18 @@ pub fn checked_target_m(lmax_m: f64, max_abs_coord_m: f64) -> Result<f64, Subdiv
     Ok(target)
 }
 
+/// [`checked_target_m`] for a mesh of these positions (metres): its
+/// largest absolute coordinate sets the `f32` spacing.
+///
+/// # Errors
+/// [`SubdivError::LmaxBelowPrecision`].
+pub fn checked_target_for_m(lmax_m: f64, positions: &[DVec3]) -> Result<f64, SubdivError> {
+    let max_abs = positions
+        .iter()
+        .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
+    checked_target_m(lmax_m, max_abs)
+}
+
 /// Per-edge plan: split count, stretch of the curve. (What the schemes
 /// see of the edge, [`EdgeData`], is recomputed where needed by
 /// [`edge_data`]: bitwise the same each time, and not held for every edge
@@ -168,11 +180,7 @@ pub fn run(
     progress: Option<Progress>,
 ) -> Result<(Mesh, GenStats), SubdivError> {
     let t0 = Instant::now();
-    let max_abs = prep
-        .positions
-        .iter()
-        .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-    let target = checked_target_m(lmax_m, max_abs)?;
+    let target = checked_target_for_m(lmax_m, &prep.positions)?;
     let tris = &prep.mesh.triangles;
     // A rigorous lower bound first, in O(T): no triangle with every edge at
     // most the target is larger than the equilateral one, so the output

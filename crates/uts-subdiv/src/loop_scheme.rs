@@ -17,7 +17,7 @@ use std::time::Instant;
 use glam::{DVec3, Vec3};
 use uts_mesh::{Edges, Mesh};
 
-use crate::adaptive::checked_target_m;
+use crate::adaptive::checked_target_for_m;
 use crate::normals::Prepared;
 use crate::{GenStats, SubdivError};
 
@@ -104,11 +104,7 @@ pub fn run(
     max_triangles: u64,
 ) -> Result<(Mesh, GenStats), SubdivError> {
     let t0 = Instant::now();
-    let max_abs = prep
-        .positions
-        .iter()
-        .fold(0.0f64, |m, p| m.max(p.abs().max_element()));
-    let target = checked_target_m(lmax_m, max_abs)?;
+    let target = checked_target_for_m(lmax_m, &prep.positions)?;
     let mut pos = prep.positions.clone();
     let mut tris = prep.mesh.triangles.clone();
     let mut levels = 0;
