@@ -42,7 +42,6 @@ column is against Draco 14-bit of the same run.
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
@@ -51,7 +50,7 @@ import types
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import pack_baselines  # noqa: E402
 from bench_pack_compare import uts_cases  # noqa: E402
-from pack_baselines import draco, read_ply  # noqa: E402
+from pack_baselines import draco, keep_best, machine, read_ply  # noqa: E402
 
 UTS_CASES = {"compact+zstd19": "uts compact + zstd 19", "compact2": "uts compact2",
              "compact2+zstd19": "uts compact2 + zstd 19 (transport 2)"}
@@ -97,18 +96,14 @@ def main():
     corto_runs += [(ext / ((1 << b) - 1), True, 0, False, f"corto @draco{b}") for b in (13, 14)]
     best = {}
 
-    def keep(r):
-        if r["codec"] not in best or r["decode_tri_per_s"] > best[r["codec"]]["decode_tri_per_s"]:
-            best[r["codec"]] = r
-
     for _ in range(a.rounds):
         for q, rnd, chunk, heap, label in corto_runs:
-            keep(corto(a.corto_bench, a.mesh, q, rnd, chunk, heap, a.reps, label))
+            keep_best(best, corto(a.corto_bench, a.mesh, q, rnd, chunk, heap, a.reps, label))
         for bits in (13, 14):
-            keep(draco(pts, faces, bits, a.reps))
+            keep_best(best, draco(pts, faces, bits, a.reps))
         for c in uts_cases(a.mesh, a.lmax, a.m, a.reps, a.codec_bench):
             if c["case"] in UTS_CASES:
-                keep({"codec": UTS_CASES[c["case"]], "bits_per_triangle": c["bits_per_triangle"], "bytes": c["bytes"],
+                keep_best(best, {"codec": UTS_CASES[c["case"]], "bits_per_triangle": c["bits_per_triangle"], "bytes": c["bytes"],
                       "decode_s": c["decode_cpu_s"], "decode_tri_per_s": c["decode_cpu_tri_per_s"],
                       "max_error_m": c["max_error_m"]})
     order = [l for *_, l in corto_runs] + ["draco 13-bit", "draco 14-bit"] + list(UTS_CASES.values())
@@ -121,12 +116,14 @@ def main():
         r["decode_vs_draco14"] = r["decode_tri_per_s"] / base
         print(f"{r['codec']:<40} {r['bits_per_triangle']:>9.3f} {r['max_error_m']:>10.3e} {r['max_error_m'] / dl:>7.3f} "
               f"{r['decode_tri_per_s'] / 1e6:>12.2f} {r['decode_vs_draco14']:>10.2f}")
-    machine = f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cpus"
-    print(f"\nmachine: {machine}; load average {os.getloadavg()[0]:.2f} at the end")
+    print(f"\nmachine: {machine()}; load average {os.getloadavg()[0]:.2f} at the end")
     if a.json:
+        # The schema of bench_pack_compare.py --json (one run), so that
+        # pack_speed_chart.py reads both alike.
+        run = {"mesh": os.path.basename(a.mesh), "triangles": int(len(faces)), "lmax_m": a.lmax, "m": a.m,
+               "rows": rows}
         with open(a.json, "w") as f:
-            json.dump({"machine": machine, "mesh": os.path.basename(a.mesh), "triangles": int(len(faces)),
-                       "lmax_m": a.lmax, "m": a.m, "clock": "on-CPU time", "rows": rows}, f, indent=1)
+            json.dump({"machine": machine(), "clock": "on-CPU time", "runs": [run]}, f, indent=1)
 
 
 if __name__ == "__main__":

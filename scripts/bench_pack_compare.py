@@ -28,7 +28,6 @@ Ratios are against Draco 14-bit decode measured in the same run.
 import argparse
 import json
 import os
-import platform
 import subprocess
 import sys
 import time
@@ -36,7 +35,7 @@ import types
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import pack_baselines  # noqa: E402
-from pack_baselines import draco, meshopt, read_ply  # noqa: E402
+from pack_baselines import draco, keep_best, machine, meshopt, read_ply  # noqa: E402
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -67,15 +66,10 @@ def main():
         # pack_baselines times its decoders with time.perf_counter.
         pack_baselines.time = types.SimpleNamespace(perf_counter=time.thread_time)
     bins = [tuple(b.split("=", 1)) if "=" in b else (b, os.path.basename(b)) for b in a.codec_bench] or [(None, "")]
-    results = {"machine": f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cpus",
-               "runs": []}
+    results = {"machine": machine(), "runs": []}
     for mesh in a.meshes:
         pts, faces = read_ply(mesh)
         best = {}
-
-        def keep(r):
-            if r["codec"] not in best or r["decode_tri_per_s"] > best[r["codec"]]["decode_tri_per_s"]:
-                best[r["codec"]] = r
 
         for _ in range(a.rounds):
             for binary, label in bins:
@@ -87,20 +81,20 @@ def main():
                             c[f"{k}_s"] = c[f"{k}_cpu_s"]
                             c[f"{k}_tri_per_s"] = c[f"{k}_cpu_tri_per_s"]
                         c["decode_bytes_per_s"] = c["decode_tri_per_s"] * 36.0
-                    keep({"codec": f"{prefix}uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
+                    keep_best(best, {"codec": f"{prefix}uts {c['case']} M={c['m']:g}", "bits_per_triangle": c["bits_per_triangle"],
                           "bytes": c["bytes"], "decode_s": c["decode_s"], "decode_tri_per_s": c["decode_tri_per_s"],
                           "encode_tri_per_s": c["encode_tri_per_s"], "decode_bytes_per_s": c["decode_bytes_per_s"],
                           "max_error_m": c["max_error_m"]})
                     if "decode_into_tri_per_s" in c:
-                        keep({"codec": f"{prefix}uts {c['case']} M={c['m']:g} next_into",
+                        keep_best(best, {"codec": f"{prefix}uts {c['case']} M={c['m']:g} next_into",
                               "bits_per_triangle": c["bits_per_triangle"], "bytes": c["bytes"],
                               "decode_s": c["decode_into_s"], "decode_tri_per_s": c["decode_into_tri_per_s"],
                               "encode_tri_per_s": c["encode_tri_per_s"],
                               "decode_bytes_per_s": c["decode_into_tri_per_s"] * 36.0,
                               "max_error_m": c["max_error_m"]})
             for bits in (11, 12, 13, 14, 16):
-                keep(draco(pts, faces, bits, a.reps))
-            keep(meshopt(pts, faces, 16, a.reps))
+                keep_best(best, draco(pts, faces, bits, a.reps))
+            keep_best(best, meshopt(pts, faces, 16, a.reps))
         rows = list(best.values())
         base = next(r for r in rows if r["codec"] == "draco 14-bit")
         print(f"\n{os.path.basename(mesh)}: {len(faces)} triangles, Lmax {a.lmax} m, dl {a.lmax / a.m:.3e} m")

@@ -8,6 +8,8 @@ second and the measured maximum per-axis error in metres (each decoded
 vertex against its nearest input vertex; Draco may reorder vertices).
 """
 
+import os
+import platform
 import time
 
 import numpy as np
@@ -33,6 +35,18 @@ def per_axis_error(points, decoded):
     tree = cKDTree(points)
     _, idx = tree.query(decoded, k=1)
     return float(np.abs(decoded.astype(np.float64) - points[idx].astype(np.float64)).max())
+
+
+def keep_best(best, row):
+    """Keeps in `best` (codec -> row) the row with the highest decode rate
+    of each codec (the rounds of the benchmark scripts)."""
+    if row["codec"] not in best or row["decode_tri_per_s"] > best[row["codec"]]["decode_tri_per_s"]:
+        best[row["codec"]] = row
+
+
+def machine():
+    """The machine line of the benchmark scripts' reports."""
+    return f"{platform.node()} {platform.processor() or platform.machine()}, {os.cpu_count()} cpus"
 
 
 def draco(points, faces, bits, reps=3, level=7):

@@ -47,8 +47,7 @@ def load(paths):
     for p in paths:
         with open(p) as f:
             d = json.load(f)
-        # bench_pack_compare.py writes {"runs": [...]}, bench_corto.py one run.
-        for run in d["runs"] if "runs" in d else [d]:
+        for run in d["runs"]:
             m = meshes.setdefault(run["mesh"], {"triangles": run.get("triangles"), "clock": d.get("clock"),
                                                 "rows": {}, "lmax_m": run.get("lmax_m")})
             for r in run["rows"]:
